@@ -1,0 +1,141 @@
+"""The interface every controller shares, so the simulation, metrics and CLI treat them alike.
+
+A controller commands a chain of k integrators per joint (k = its ``order``): at each cycle it
+receives the measured state ξ (joint-major, (15)) and the time, and returns the input
+``u = q^(k)`` to hold during the next sample.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from dataclasses import dataclass, field
+from enum import IntEnum
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..exceptions import InvalidInputError
+from ..limits.bounds import JointBounds
+from ..tasks.task import Task
+from ..validation import FloatArray, as_float_array
+
+
+class Level(IntEnum):
+    """How a cycle was solved, from nominal to the last resort.
+
+    NOMINAL: the QP with every hard row. SOFT_TAIL: state bounds after the control horizon
+    relaxed (the hard problem was infeasible). SOFT_STATE: every state bound relaxed.
+    TASK_RELAXED: the task equality turned into a penalty (the path is deformed). SCALED: the
+    task was slowed in time (see task scaling). FAULT: no solution or bad data; a braking
+    command was sent.
+    """
+
+    NOMINAL = 0
+    SOFT_TAIL = 1
+    SOFT_STATE = 2
+    TASK_RELAXED = 3
+    SCALED = 4
+    FAULT = 5
+
+
+@dataclass
+class StepResult:
+    """The outcome of one control cycle.
+
+    Attributes:
+        command: Input ``u = q^(k)`` for the next sample, shape ``(n,)``.
+        level: How the cycle was solved (:class:`Level`).
+        status: Solver status of the accepted solve, or a fault description.
+        iterations: Solver iterations, all solves of the cycle together.
+        solves: Number of QP solves in the cycle.
+        build_time: Time spent building the QP(s) [s].
+        solve_time: Time spent in the solver(s) [s].
+        time_scaling: Progress rate along the task (1 nominal; < 1 when slowed).
+    """
+
+    command: FloatArray
+    level: Level = Level.NOMINAL
+    status: str = "optimal"
+    iterations: int = 0
+    solves: int = 1
+    build_time: float = 0.0
+    solve_time: float = 0.0
+    time_scaling: float = 1.0
+    extra: dict[str, float] = field(default_factory=dict)
+
+
+class Controller(ABC):
+    """Base class of the controllers.
+
+    Attributes:
+        name: Short name used in tables and plots.
+        task: The task tracked.
+        bounds: Joint bounds.
+        order: k, the derivative of q the command sets.
+        sample_time: Control period T [s].
+    """
+
+    name: str = "controller"
+    task: Task
+    bounds: JointBounds
+    order: int
+    sample_time: float
+
+    @property
+    def n_joints(self) -> int:
+        """Number n of joints."""
+        return self.bounds.n_joints
+
+    @abstractmethod
+    def reset(self, xi0: ArrayLike, t0: float = 0.0) -> None:
+        """Start a new run from the state ξ0 at time t0 (validates ξ0 against the bounds)."""
+
+    @abstractmethod
+    def step(self, xi: ArrayLike, t: float) -> StepResult:
+        """One control cycle: the command to apply from t to t + T."""
+
+    def qp_size(self) -> dict[str, int]:
+        """Numbers of variables, equality and inequality rows of the cycle's QP (0 if none)."""
+        return {"variables": 0, "equalities": 0, "inequalities": 0}
+
+    def _measured_state(self, xi: ArrayLike) -> FloatArray | None:
+        """ξ as an ``(n, k)`` array, or ``None`` if it contains NaN/inf (a faulty measurement).
+
+        Raises:
+            InvalidInputError: On a wrong shape (a programming error, not a sensor fault).
+        """
+        state = np.asarray(xi, dtype=float)
+        expected = (self.n_joints * self.order,)
+        if state.shape != expected:
+            raise InvalidInputError(f"state must have shape {expected}, got {state.shape}")
+        if not np.isfinite(state).all():
+            return None
+        return state.reshape(self.n_joints, self.order)
+
+
+def braking_command(
+    state: FloatArray, bounds: JointBounds, order: int, sample_time: float
+) -> FloatArray:
+    """A command within the bounds that brings the joints toward rest.
+
+    k = 1: zero velocity. k = 2: the acceleration that cancels the velocity in one sample,
+    clipped to the acceleration bounds. k = 3: the jerk that cancels the acceleration in one
+    sample, clipped to the jerk bounds.
+
+    Args:
+        state: Last valid state, shape ``(n, k)``.
+        bounds: Joint bounds.
+        order: k.
+        sample_time: T [s].
+    """
+    if order == 1:
+        return np.clip(np.zeros(state.shape[0]), *bounds.of(1))
+    lo, hi = bounds.of(order)
+    return np.clip(-state[:, order - 1] / sample_time, lo, hi)
+
+
+def as_initial_state(xi0: ArrayLike, bounds: JointBounds, order: int) -> FloatArray:
+    """Validate ξ0 (shape, finite, inside the bounds) and return a copy, shape ``(n k,)``."""
+    state = as_float_array("initial state", xi0, (bounds.n_joints * order,))
+    bounds.check_state(state, order)
+    return state

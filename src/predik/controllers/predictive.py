@@ -1,0 +1,326 @@
+r"""The paper's predictive redundancy resolution (Section 3), one QP per cycle.
+
+Per cycle, with the measured state ξ0 and the previous cycle's prediction q̂:
+
+1. the task constraint (33) at every control instant :math:`b_i`,
+   :math:`J(\hat q_i)\,(F_{1c} u + L_{1c}\xi_0)_i = \dot x_{ref}(t_0 + b_i)`, with the CLIK
+   reference :math:`\dot x_{ref}(t_0+b_i) = \dot x_d(t_0+b_i) + K e_0 e^{-K b_i}`
+   (the current task error :math:`e_0` decaying at the CLIK rate K along the horizon; K = 0 gives
+   the paper's pure form);
+2. the joint bounds (36) over all prediction instants, a box on u;
+3. the cost, e.g. (38) with (41);
+4. solve, apply :math:`u_1` for one sample, predict :math:`\hat q` at :math:`T + b_i` for the
+   next cycle's linearisation (receding horizon).
+
+Everything that does not depend on the cycle is built once in the constructor: the Hessian,
+the bound rows and their parameter matrices, the control-instant matrices.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..costs.base import Cost
+from ..costs.terms import paper_cost
+from ..exceptions import InvalidInputError
+from ..limits.bounds import JointBounds
+from ..limits.horizon import input_box, input_rate_rows, state_bound_rows
+from ..limits.rows import stack_rows
+from ..model import PredictionModel
+from ..qp.problem import QuadraticProgram
+from ..qp.solvers import QPSolution, QPSolver, make_solver
+from ..tasks.task import Task, check_initial_error
+from ..timegrid import TimeGrid
+from ..validation import FloatArray, as_order, as_positive_float
+from .base import Controller, Level, StepResult, as_initial_state, braking_command
+
+
+@dataclass(frozen=True)
+class PredictiveConfig:
+    """Tuning of :class:`PredictiveController`; the defaults are the paper's Section 4.
+
+    Attributes:
+        order: k of (5): 1 velocity, 2 acceleration, 3 jerk control.
+        grid: Control and prediction instants (Table 1 by default).
+        cost: Objective; default (38) with (41), W = I, q̄ = mid-range, λ = 5·10⁻³.
+        clik_gain: K [1/s] of the task-space feedback; 0 disables it.
+        relinearize: Extra passes per cycle that re-linearise (33) at the new prediction.
+        soft_beyond_control_horizon: Let the solver relax the state bounds after b_c when the
+            hard problem is infeasible, in the same solve (DESIGN.md §3).
+        rate_limit: Also bound q^(k+1) through differences of the input steps (for k = 1 this
+            enforces the acceleration bounds, which the paper's (36) does not).
+        solver: QP backend name.
+        solver_settings: Options passed to the backend.
+        task_penalty: Weight of the task residual when the task must be relaxed (last resort).
+        start_tolerance: Largest accepted task error at the initial state.
+    """
+
+    order: int = 2
+    grid: TimeGrid = field(default_factory=TimeGrid.table1)
+    cost: Cost = field(default_factory=paper_cost)
+    clik_gain: float = 100.0
+    relinearize: int = 0
+    soft_beyond_control_horizon: bool = True
+    rate_limit: bool = False
+    solver: str = "daqp"
+    solver_settings: dict[str, Any] = field(default_factory=dict)
+    task_penalty: float = 1e6
+    start_tolerance: float = 1e-3
+
+    def __post_init__(self) -> None:
+        as_order(self.order)
+        if not isinstance(self.grid, TimeGrid):
+            raise InvalidInputError(f"grid must be a TimeGrid, got {type(self.grid).__name__}")
+        if not isinstance(self.cost, Cost):
+            raise InvalidInputError(f"cost must be a Cost, got {type(self.cost).__name__}")
+        as_positive_float("clik_gain", self.clik_gain, allow_zero=True)
+        as_positive_float("task_penalty", self.task_penalty)
+        as_positive_float("start_tolerance", self.start_tolerance)
+        if not isinstance(self.relinearize, int) or self.relinearize < 0:
+            raise InvalidInputError(
+                f"relinearize must be a non-negative integer, got {self.relinearize!r}"
+            )
+
+
+class PredictiveController(Controller):
+    """Predictive redundancy resolution of the paper.
+
+    Args:
+        task: The Cartesian task (m rows).
+        bounds: Joint bounds on q … q^(k) (and q^(k+1) with ``rate_limit``).
+        config: Tuning; see :class:`PredictiveConfig`.
+
+    Attributes:
+        model: The prediction model (L_d, F_d).
+        problem: The QP of the current cycle (its arrays are reused from cycle to cycle: call
+            ``problem.copy()`` to keep one).
+        plan: The last accepted solution u, shape ``(c, n)``.
+    """
+
+    name = "predictive"
+
+    def __init__(self, task: Task, bounds: JointBounds, config: PredictiveConfig | None = None):
+        self.config = config or PredictiveConfig()
+        self.task = task
+        self.bounds = bounds
+        self.order = k = self.config.order
+        grid = self.config.grid
+        self.sample_time = grid.sample_time
+        self.model = model = PredictionModel(k, bounds.n_joints, grid)
+        n, c, m = bounds.n_joints, grid.n_control, task.dim
+        self._n, self._c, self._m = n, c, m
+        # Constant parts: cost, bound rows, input box.
+        cost = self.config.cost.build(model, bounds)
+        self._N, self._g0 = cost.N, cost.g0
+        blocks = state_bound_rows(
+            model, bounds, soft_beyond_control_horizon=self.config.soft_beyond_control_horizon
+        )
+        if self.config.rate_limit:
+            blocks += input_rate_rows(model, bounds)
+        self.rows = stack_rows(blocks, model.n_input, model.n_state + n)
+        lb, ub = input_box(model, bounds)
+        # Control-instant matrices of (33) (one joint): velocity at b_i, position at b_i and at
+        # T + b_i (the next cycle's linearisation point).
+        ends = grid.control_ends
+        self._L1c, self._F1c = model.at(ends, 1)  # (c, k), (c, c); k = 1: 0 and I
+        self._L0c, self._F0c = model.at(ends, 0)
+        self._L0s, self._F0s = model.at(ends + self.sample_time, 0)
+        self._decay = np.exp(-self.config.clik_gain * ends)[:, None]  # (c, 1)
+        # Preallocated QP: equality rows (c m) first, then the bound rows.
+        n_eq = c * m
+        A = np.zeros((n_eq + self.rows.n_rows, model.n_input))
+        A[n_eq:] = self.rows.G
+        soft = np.concatenate((np.zeros(n_eq, bool), self.rows.soft))
+        self.problem = QuadraticProgram(
+            cost.H.copy(),
+            cost.g0.copy(),
+            A,
+            np.zeros(A.shape[0]),
+            np.zeros(A.shape[0]),
+            lb.copy(),
+            ub.copy(),
+            n_eq,
+            soft,
+        )
+        self._all_soft = np.concatenate((np.zeros(n_eq, bool), np.ones(self.rows.n_rows, bool)))
+        self._solver: QPSolver = make_solver(self.config.solver, self.config.solver_settings)
+        self._fallback_solver: QPSolver = make_solver(
+            self.config.solver, self.config.solver_settings
+        )
+        self._z = np.zeros(model.n_state + n)  # [ξ0; u_prev]
+        self._q_lin = np.zeros((c, n))
+        self.plan = np.zeros((c, n))
+        self._last_state: FloatArray | None = None
+        self._started = False
+
+    def __repr__(self) -> str:
+        return (
+            f"PredictiveController(order={self.order}, n_joints={self._n}, "
+            f"control={self._c}, prediction={self.model.grid.n_prediction})"
+        )
+
+    def qp_size(self) -> dict[str, int]:
+        """Variables n c, equalities c m and inequality rows (the input box not included)."""
+        return {
+            "variables": self.problem.n_variables,
+            "equalities": self.problem.n_eq,
+            "inequalities": self.problem.n_inequalities,
+        }
+
+    def reset(self, xi0: ArrayLike, t0: float = 0.0) -> None:
+        """Validate ξ0 and linearise the first cycle at q0 (DESIGN.md §3)."""
+        state = as_initial_state(xi0, self.bounds, self.order).reshape(self._n, self.order)
+        check_initial_error(self.task, state[:, 0], self.config.start_tolerance)
+        self._q_lin[:] = state[:, 0]
+        self._z[:] = 0.0
+        self.plan[:] = 0.0
+        self._last_state = state
+        self._solver.reset()
+        self._started = True
+
+    def build(self, xi: ArrayLike, t: float) -> QuadraticProgram:
+        """Write the QP of the cycle at time t with state ξ into :attr:`problem` and return it.
+
+        Only the task rows (33), the gradient and the right-hand sides change.
+        """
+        state = self._measured_state(xi)
+        if state is None:
+            raise InvalidInputError(f"state contains NaN or inf: {np.asarray(xi).tolist()}")
+        self._load_state(state)
+        self._write_task_rows(state, t)
+        return self.problem
+
+    def _load_state(self, state: FloatArray) -> None:
+        n, k = self._n, self.order
+        z = self._z
+        z[: n * k] = state.ravel()
+        problem, rows, n_eq = self.problem, self.rows, self.problem.n_eq
+        np.matmul(self._N, z, out=problem.g)
+        problem.g += self._g0
+        shift = rows.M @ z
+        np.subtract(rows.lower, shift, out=problem.lower[n_eq:])
+        np.subtract(rows.upper, shift, out=problem.upper[n_eq:])
+
+    def _write_task_rows(self, state: FloatArray, t: float) -> None:
+        """A_eq = J*(q̂) F_1c and b_eq = ẋ_ref - J*(q̂) L_1c ξ0 of (33)."""
+        c, m, n = self._c, self._m, self._n
+        task, ends = self.task, self.model.grid.control_ends
+        J = task.jacobian(self._q_lin)  # (c, m, n)
+        A_eq = self.problem.A[: c * m].reshape(c, m, c, n)
+        np.multiply(J[:, :, None, :], self._F1c[:, None, :, None], out=A_eq)
+        free_velocity = self._L1c @ state.T  # (c, n)
+        error = task.error(state[:, 0], t)  # (m,)
+        reference = task.desired_velocity(t + ends) + self.config.clik_gain * self._decay * error
+        b_eq = (reference - np.einsum("iaj,ij->ia", J, free_velocity)).ravel()
+        self.problem.lower[: c * m] = b_eq
+        self.problem.upper[: c * m] = b_eq
+
+    def solve(self, problem: QuadraticProgram | None = None) -> tuple[QPSolution, Level]:
+        """Solve the cycle's QP with the fallbacks of DESIGN.md §3.
+
+        Returns:
+            The accepted solution and its level. If every attempt failed the solution has
+            ``x = None`` and the level is :attr:`Level.FAULT`.
+        """
+        problem = self.problem if problem is None else problem
+        solution = self._solver.solve(problem)
+        if solution.found:
+            return solution, Level.SOFT_TAIL if solution.status == "soft" else Level.NOMINAL
+        relaxed = QuadraticProgram(
+            problem.H,
+            problem.g,
+            problem.A,
+            problem.lower,
+            problem.upper,
+            problem.lb,
+            problem.ub,
+            problem.n_eq,
+            self._all_soft,
+        )
+        second = self._fallback_solver.solve(relaxed)
+        second.iterations += solution.iterations
+        second.solve_time += solution.solve_time
+        if second.found:
+            return second, Level.SOFT_STATE
+        third = self._fallback_solver.solve(self._task_penalised(problem))
+        third.iterations += second.iterations
+        third.solve_time += second.solve_time
+        if third.found:
+            return third, Level.TASK_RELAXED
+        return third, Level.FAULT
+
+    def _task_penalised(self, problem: QuadraticProgram) -> QuadraticProgram:
+        """The task equality as a penalty ρ‖A_eq u - b_eq‖², every bound row soft."""
+        rho = self.config.task_penalty
+        A_eq, b_eq, n_eq = problem.A_eq, problem.b_eq, problem.n_eq
+        H = problem.H + 2.0 * rho * A_eq.T @ A_eq
+        g = problem.g - 2.0 * rho * A_eq.T @ b_eq
+        return QuadraticProgram(
+            H,
+            g,
+            problem.A[n_eq:],
+            problem.lower[n_eq:],
+            problem.upper[n_eq:],
+            problem.lb,
+            problem.ub,
+            0,
+            np.ones(problem.A.shape[0] - n_eq, bool),
+        )
+
+    def step(self, xi: ArrayLike, t: float) -> StepResult:
+        """Build, solve (with fallbacks), apply the first input and shift the prediction."""
+        if not self._started:
+            raise InvalidInputError("call reset(xi0) before step()")
+        start = time.perf_counter()
+        state = self._measured_state(xi)
+        if state is None:
+            return self._fault("state measurement contains NaN or inf", start)
+        self._load_state(state)
+        iterations, solve_time, solves = 0, 0.0, 0
+        for _ in range(1 + self.config.relinearize):
+            self._write_task_rows(state, t)
+            solution, level = self.solve()
+            solve_time += solution.solve_time
+            iterations += solution.iterations
+            solves += 1
+            if solution.x is None:
+                return self._fault(
+                    f"QP failed: {solution.status} {solution.raw}", start, solve_time, iterations
+                )
+            self.plan[:] = solution.x.reshape(self._c, self._n)
+            # Re-linearise at the positions the new plan predicts at b_i.
+            self._q_lin[:] = self._L0c @ state.T + self._F0c @ self.plan
+        # The solver meets the box to its tolerance (1e-6); the applied command meets it exactly.
+        command = np.clip(self.plan[0], self.problem.lb[: self._n], self.problem.ub[: self._n])
+        # The next cycle linearises at the positions this plan predicts at T + b_i.
+        self._q_lin[:] = self._L0s @ state.T + self._F0s @ self.plan
+        self._z[self._n * self.order :] = command
+        self._last_state = state
+        total = time.perf_counter() - start
+        return StepResult(
+            command, level, solution.status, iterations, solves, total - solve_time, solve_time
+        )
+
+    def _fault(
+        self, reason: str, start: float, solve_time: float = 0.0, iterations: int = 0
+    ) -> StepResult:
+        """Send the braking command from the last valid state and flag the cycle."""
+        state = (
+            self._last_state if self._last_state is not None else np.zeros((self._n, self.order))
+        )
+        command = braking_command(state, self.bounds, self.order, self.sample_time)
+        self._z[self._n * self.order :] = command
+        self._solver.reset()
+        total = time.perf_counter() - start
+        return StepResult(
+            command, Level.FAULT, reason, iterations, 1, total - solve_time, solve_time
+        )
+
+    def predicted(self, derivative: int = 0) -> FloatArray:
+        """Predicted q^(d) of the last accepted plan from the last state, shape ``(p, n)``."""
+        return self.model.predict(self._z[: self._n * self.order], self.plan.ravel(), derivative)

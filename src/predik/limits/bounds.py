@@ -1,0 +1,124 @@
+"""Joint bounds on q, q̇, q̈ and q⃛ (Table 2, eq. 34)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..exceptions import InvalidInputError
+from ..validation import FloatArray, as_float_array, readonly
+
+DERIVATIVE_NAMES: tuple[str, ...] = ("position", "velocity", "acceleration", "jerk")
+UNITS: tuple[str, ...] = ("rad", "rad/s", "rad/s²", "rad/s³")
+
+
+@dataclass(frozen=True)
+class JointBounds:
+    """Lower and upper bounds per joint on the joint positions and their derivatives.
+
+    An unbounded quantity is ``±inf``. Every array has shape ``(n,)`` and is copied.
+
+    Attributes:
+        position_min, position_max: q_min, q_max [rad].
+        velocity_min, velocity_max: q̇_min, q̇_max [rad/s].
+        acceleration_min, acceleration_max: q̈_min, q̈_max [rad/s²].
+        jerk_min, jerk_max: q⃛_min, q⃛_max [rad/s³].
+    """
+
+    position_min: FloatArray
+    position_max: FloatArray
+    velocity_min: FloatArray
+    velocity_max: FloatArray
+    acceleration_min: FloatArray
+    acceleration_max: FloatArray
+    jerk_min: FloatArray
+    jerk_max: FloatArray
+
+    def __post_init__(self) -> None:
+        n = np.asarray(self.position_min).reshape(-1).size
+        for name in DERIVATIVE_NAMES:
+            lo = as_float_array(
+                f"bounds.{name}_min", getattr(self, f"{name}_min"), (n,), allow_inf=True
+            )
+            hi = as_float_array(
+                f"bounds.{name}_max", getattr(self, f"{name}_max"), (n,), allow_inf=True
+            )
+            bad = lo > hi
+            if bad.any():
+                i = int(np.argmax(bad))
+                raise InvalidInputError(
+                    f"bounds.{name}_min[{i}] = {lo[i]!r} exceeds bounds.{name}_max[{i}] = {hi[i]!r}"
+                )
+            if name != "position" and ((lo > 0.0) | (hi < 0.0)).any():
+                i = int(np.argmax((lo > 0.0) | (hi < 0.0)))
+                raise InvalidInputError(
+                    f"bounds on {name} must contain 0 (to allow rest), got joint {i}: "
+                    f"[{lo[i]!r}, {hi[i]!r}]"
+                )
+            object.__setattr__(self, f"{name}_min", readonly(lo))
+            object.__setattr__(self, f"{name}_max", readonly(hi))
+
+    @classmethod
+    def symmetric(
+        cls,
+        position_min: ArrayLike,
+        position_max: ArrayLike,
+        velocity: ArrayLike,
+        acceleration: ArrayLike | float = np.inf,
+        jerk: ArrayLike | float = np.inf,
+    ) -> JointBounds:
+        """Position range plus symmetric ``±`` limits on the derivatives (scalars broadcast)."""
+        q_min = as_float_array("position_min", position_min, (None,), allow_inf=True)
+        n = q_min.size
+
+        def full(name: str, value: ArrayLike | float) -> FloatArray:
+            array = as_float_array(name, value, allow_inf=True)
+            if array.ndim == 0:
+                return np.full(n, float(array))
+            return as_float_array(name, array, (n,), allow_inf=True)
+
+        v, a, j = full("velocity", velocity), full("acceleration", acceleration), full("jerk", jerk)
+        return cls(q_min, full("position_max", position_max), -v, v, -a, a, -j, j)
+
+    @property
+    def n_joints(self) -> int:
+        """Number n of joints."""
+        return int(self.position_min.size)
+
+    def of(self, derivative: int) -> tuple[FloatArray, FloatArray]:
+        """``(min, max)`` of ``q^(derivative)``, derivative in 0..3."""
+        if not 0 <= derivative < len(DERIVATIVE_NAMES):
+            raise InvalidInputError(f"derivative must be in 0..3, got {derivative}")
+        name = DERIVATIVE_NAMES[derivative]
+        return getattr(self, f"{name}_min"), getattr(self, f"{name}_max")
+
+    @property
+    def mid_range(self) -> FloatArray:
+        """Middle of the position range q̄ (0 for a joint unbounded on either side)."""
+        lo, hi = self.position_min, self.position_max
+        mid = np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi), 0.0)
+        return readonly(mid)
+
+    def check_state(self, xi: ArrayLike, order: int, tolerance: float = 1e-9) -> None:
+        """Raise :class:`InvalidInputError` if a joint-major state ξ lies outside the bounds.
+
+        Args:
+            xi: State ``[q_1, q̇_1, …, q_n^(k-1)]``, shape ``(n k,)``.
+            order: k.
+            tolerance: Accepted excess, absolute.
+        """
+        state = as_float_array("initial state", xi, (self.n_joints * order,)).reshape(
+            self.n_joints, order
+        )
+        for d in range(order):
+            lo, hi = self.of(d)
+            value = state[:, d]
+            bad = (value < lo - tolerance) | (value > hi + tolerance)
+            if bad.any():
+                i = int(np.argmax(bad))
+                raise InvalidInputError(
+                    f"initial {DERIVATIVE_NAMES[d]} of joint {i} is {value[i]!r} {UNITS[d]}, "
+                    f"outside its bounds [{lo[i]!r}, {hi[i]!r}]"
+                )

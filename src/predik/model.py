@@ -1,0 +1,206 @@
+r"""The k-th order integrator model of the joints and its prediction matrices (eqs. 5–29).
+
+Every joint is a chain of k integrators, :math:`q_i(s) = u_i(s)/s^k` (5), with state
+:math:`\xi_i = [q_i, \dot q_i, …, q_i^{(k-1)}]` (6) and input :math:`u_i = q_i^{(k)}`.
+For the chain, :math:`e^{\tilde A\tau}` is the upper-triangular matrix of
+:math:`\tau^{j}/j!`, and with the staircase input of Section 3.1 the d-th derivative has the
+closed form
+
+.. math::
+
+    q^{(d)}(\tau) = \sum_{r=d}^{k-1} \frac{\tau^{r-d}}{(r-d)!}\,\xi_r
+        + \sum_{i=1}^{c} u_i\,\frac{(\tau-b_{i-1})_+^{k-d} - (\tau-b_i)_+^{k-d}}{(k-d)!},
+
+which is eqs. (18)–(23) evaluated exactly (no matrix exponential). With the ``"hold"`` tail the
+last step never ends, so its second term is dropped. For ``d = k`` the input itself is returned,
+as a left limit: at a step end :math:`b_i` the value is :math:`u_i` (DESIGN.md §3).
+
+Orderings follow the paper: ξ is joint-major (15); the stacked input
+:math:`u_{(\bar t)} = [u(b_1); …; u(b_c)]` and the predictions
+:math:`\hat q^{(d)} = [q^{(d)}(\tau_1); …; q^{(d)}(\tau_p)]` are time-major (29). So
+:math:`F_d = F^{\mathrm{joint}}_d \otimes I_n`, and :math:`L_d` is the joint-major rearrangement of
+:math:`L^{\mathrm{joint}}_d \otimes I_n`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from math import factorial
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .exceptions import InvalidInputError
+from .timegrid import Tail, TimeGrid
+from .validation import FloatArray, as_float_array, as_order, readonly
+
+
+def joint_response(
+    order: int, derivative: int, times: FloatArray, control_ends: FloatArray, tail: Tail
+) -> tuple[FloatArray, FloatArray]:
+    """Prediction matrices of one joint: ``q^(d)(times) = L ξ_joint + F u_joint``.
+
+    Args:
+        order: Integrator order k.
+        derivative: Derivative d, ``0 <= d <= k``.
+        times: Instants relative to t0 [s], shape ``(p,)``, non-negative.
+        control_ends: Step ends ``b_1 … b_c`` [s], shape ``(c,)``.
+        tail: ``"zero"`` or ``"hold"``.
+
+    Returns:
+        ``(L, F)`` with shapes ``(p, k)`` and ``(p, c)``.
+    """
+    k, d = order, derivative
+    if not 0 <= d <= k:
+        raise InvalidInputError(f"derivative must be in 0..{k}, got {d}")
+    tau = times[:, None]  # (p, 1)
+    # Free response: row of C A^d e^{Aτ} for one joint, (p, k)
+    powers = np.arange(k) - d  # exponent of τ for state entry r
+    L = np.where(
+        powers >= 0,
+        tau ** np.maximum(powers, 0) / np.array([factorial(max(int(e), 0)) for e in powers]),
+        0.0,
+    )
+    starts = np.concatenate(([0.0], control_ends[:-1]))  # b_{i-1}, (c,)
+    m = k - d
+    if m == 0:
+        # The input itself, as a left limit: u_i on (b_{i-1}, b_i].
+        after_start = (tau > starts).astype(float)
+        after_end = (tau > control_ends).astype(float)
+    else:
+        after_start = np.maximum(tau - starts, 0.0) ** m / factorial(m)
+        after_end = np.maximum(tau - control_ends, 0.0) ** m / factorial(m)
+    if tail == "hold":
+        after_end[:, -1] = 0.0
+    F = after_start - after_end  # (p, c)
+    return L, F
+
+
+def _stack_free_response(L_joint: FloatArray, n_joints: int) -> FloatArray:
+    """Whole-arm L from one joint's: time-major rows, joint-major ξ columns, (p n, n k)."""
+    p, k = L_joint.shape
+    eye = np.eye(n_joints)
+    return np.einsum("jr,il->jilr", L_joint, eye).reshape(p * n_joints, n_joints * k)
+
+
+@dataclass(frozen=True)
+class PredictionModel:
+    r"""Prediction matrices :math:`L_d, F_d` of (29) for an n-joint arm, built once.
+
+    ``predict`` and the ``L``/``F`` matrices agree:
+    ``q_hat_d == L(d) @ xi0 + F(d) @ u`` (vectors) ``== predict(xi0, u, d).ravel()``.
+
+    Attributes:
+        order: Integrator order k (1 velocity, 2 acceleration, 3 jerk control).
+        n_joints: Number n of joints.
+        grid: The control and prediction instants.
+    """
+
+    order: int
+    n_joints: int
+    grid: TimeGrid
+    _joint: dict[int, tuple[FloatArray, FloatArray]] = field(init=False, repr=False)
+    _dense: dict[int, tuple[FloatArray, FloatArray]] = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        order = as_order(self.order)
+        if isinstance(self.n_joints, bool) or not isinstance(self.n_joints, int | np.integer):
+            raise InvalidInputError(f"n_joints must be an integer, got {self.n_joints!r}")
+        if self.n_joints < 1:
+            raise InvalidInputError(f"n_joints must be >= 1, got {self.n_joints}")
+        if not isinstance(self.grid, TimeGrid):
+            raise InvalidInputError(f"grid must be a TimeGrid, got {type(self.grid).__name__}")
+        object.__setattr__(self, "order", order)
+        object.__setattr__(self, "n_joints", int(self.n_joints))
+        joint: dict[int, tuple[FloatArray, FloatArray]] = {}
+        dense: dict[int, tuple[FloatArray, FloatArray]] = {}
+        for d in range(order + 1):
+            L_j, F_j = joint_response(
+                order, d, self.grid.prediction_times, self.grid.control_ends, self.grid.tail
+            )
+            joint[d] = (readonly(L_j), readonly(F_j))
+            dense[d] = (
+                readonly(_stack_free_response(L_j, self.n_joints)),  # (n p, n k)
+                readonly(np.kron(F_j, np.eye(self.n_joints))),  # (n p, n c)
+            )
+        object.__setattr__(self, "_joint", joint)
+        object.__setattr__(self, "_dense", dense)
+
+    @property
+    def n_state(self) -> int:
+        """Size n k of the whole-arm state ξ."""
+        return self.n_joints * self.order
+
+    @property
+    def n_input(self) -> int:
+        r"""Size n c of the stacked input :math:`u_{(\bar t)}`."""
+        return self.n_joints * self.grid.n_control
+
+    def L(self, derivative: int) -> FloatArray:
+        """Free-response matrix :math:`L_d` of (29), read-only, shape ``(n p, n k)``."""
+        return self._dense[self._check_derivative(derivative)][0]
+
+    def F(self, derivative: int) -> FloatArray:
+        """Forced-response matrix :math:`F_d` of (29), read-only, shape ``(n p, n c)``."""
+        return self._dense[self._check_derivative(derivative)][1]
+
+    def joint_matrices(self, derivative: int) -> tuple[FloatArray, FloatArray]:
+        """One joint's ``(L, F)`` at the prediction instants, shapes ``(p, k)`` and ``(p, c)``."""
+        return self._joint[self._check_derivative(derivative)]
+
+    def at(self, times: ArrayLike, derivative: int) -> tuple[FloatArray, FloatArray]:
+        """One joint's ``(L, F)`` at arbitrary instants ``times`` [s] relative to t0.
+
+        Used for the control instants of the task constraint (33) (``F_1c``, ``L_1c``) and for
+        reading the previous cycle's prediction one sample later.
+        """
+        instants = as_float_array("times", times, (None,))
+        if (instants < 0.0).any():
+            raise InvalidInputError(f"times must be non-negative, got {instants.min()!r}")
+        return joint_response(
+            self.order,
+            self._check_derivative(derivative),
+            instants,
+            self.grid.control_ends,
+            self.grid.tail,
+        )
+
+    def predict(self, xi0: ArrayLike, u: ArrayLike, derivative: int) -> FloatArray:
+        """Predicted :math:`q^{(d)}` at the prediction instants, shape ``(p, n)``.
+
+        Args:
+            xi0: Joint-major state ξ0, shape ``(n k,)`` (15).
+            u: Time-major stacked input, shape ``(n c,)``.
+            derivative: d in ``0..k``.
+        """
+        L_j, F_j = self.joint_matrices(derivative)
+        state = self.state_matrix(xi0)
+        inputs = as_float_array("u", u, (self.n_input,)).reshape(self.grid.n_control, -1)
+        return L_j @ state.T + F_j @ inputs  # (p, n)
+
+    def state_matrix(self, xi0: ArrayLike) -> FloatArray:
+        """ξ0 reshaped to ``(n, k)``: row i is ``[q_i, q̇_i, …, q_i^(k-1)]``."""
+        return as_float_array("xi0", xi0, (self.n_state,)).reshape(self.n_joints, self.order)
+
+    def _check_derivative(self, derivative: int) -> int:
+        if not 0 <= derivative <= self.order:
+            raise InvalidInputError(
+                f"derivative must be in 0..{self.order} for order {self.order}, got {derivative}"
+            )
+        return int(derivative)
+
+
+def zero_order_hold(order: int, duration: float) -> tuple[FloatArray, FloatArray]:
+    """Exact one-joint transition over ``duration`` with a constant input.
+
+    Returns ``(E, g)`` with ``ξ(t + h) = E ξ(t) + g u``; ``E = e^{Ã h}`` (upper triangular,
+    ``h^j / j!``) and ``g = ∫_0^h e^{Ãγ} dγ B̃ = [h^k/k!, …, h]``. Shapes ``(k, k)``, ``(k,)``.
+    """
+    k = as_order(order)
+    h = float(duration)
+    E = np.zeros((k, k))
+    for r in range(k):
+        for c in range(r, k):
+            E[r, c] = h ** (c - r) / factorial(c - r)
+    g = np.array([h ** (k - r) / factorial(k - r) for r in range(k)])
+    return E, g

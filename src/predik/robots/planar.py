@@ -1,0 +1,95 @@
+r"""The n-link planar arm of the paper's Section 4, analytic and vectorised.
+
+With absolute link angles :math:`\varphi_j = \sum_{i \le j} q_i`, the end effector is at
+:math:`f(q) = \sum_j l_j [\cos\varphi_j, \sin\varphi_j]^T` and column i of the Jacobian is
+:math:`\sum_{j \ge i} l_j [-\sin\varphi_j, \cos\varphi_j]^T` (a reversed cumulative sum).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..exceptions import InvalidInputError
+from ..validation import FloatArray, as_float_array, readonly
+
+
+class PlanarArm:
+    """Serial planar arm with revolute joints, base at the origin.
+
+    Args:
+        link_lengths: Lengths ``l_1 … l_n`` [m], each positive.
+
+    Attributes:
+        n_joints: Number of joints n.
+        position_dim: 2.
+        link_lengths: Read-only copy of the lengths [m].
+    """
+
+    position_dim = 2
+
+    def __init__(self, link_lengths: ArrayLike) -> None:
+        lengths = as_float_array("link_lengths", link_lengths, (None,))
+        if lengths.size == 0:
+            raise InvalidInputError("link_lengths must have at least one link")
+        if (lengths <= 0.0).any():
+            i = int(np.argmax(lengths <= 0.0))
+            raise InvalidInputError(
+                f"link_lengths must be positive, got link_lengths[{i}] = {lengths[i]!r}"
+            )
+        self.link_lengths = readonly(lengths)
+        self.n_joints = int(lengths.size)
+
+    def __repr__(self) -> str:
+        return f"PlanarArm(link_lengths={self.link_lengths.tolist()})"
+
+    def _angles(self, q: FloatArray) -> FloatArray:
+        if q.shape[-1] != self.n_joints:
+            raise InvalidInputError(
+                f"q must have {self.n_joints} entries in its last axis, got shape {q.shape}"
+            )
+        return np.cumsum(q, axis=-1)
+
+    def position(self, q: FloatArray) -> FloatArray:
+        """End-effector position, shape ``(..., 2)``."""
+        phi = self._angles(np.asarray(q, dtype=float))
+        lengths = self.link_lengths
+        return np.stack(((lengths * np.cos(phi)).sum(-1), (lengths * np.sin(phi)).sum(-1)), axis=-1)
+
+    def joint_positions(self, q: FloatArray) -> FloatArray:
+        """Positions of the base, every joint and the end effector, shape ``(..., n + 1, 2)``."""
+        phi = self._angles(np.asarray(q, dtype=float))
+        steps = self.link_lengths[..., None] * np.stack((np.cos(phi), np.sin(phi)), axis=-1)
+        zeros = np.zeros((*steps.shape[:-2], 1, 2))
+        return np.concatenate((zeros, np.cumsum(steps, axis=-2)), axis=-2)
+
+    def position_jacobian(self, q: FloatArray) -> FloatArray:
+        """Jacobian ∂f/∂q, shape ``(..., 2, n)``."""
+        phi = self._angles(np.asarray(q, dtype=float))
+        lengths = self.link_lengths
+        # Reverse cumulative sums over the links j >= i.
+        dx = -np.flip(np.cumsum(np.flip(lengths * np.sin(phi), -1), axis=-1), -1)
+        dy = np.flip(np.cumsum(np.flip(lengths * np.cos(phi), -1), axis=-1), -1)
+        return np.stack((dx, dy), axis=-2)
+
+    def position_bias_acceleration(self, q: FloatArray, qd: FloatArray) -> FloatArray:
+        r"""J̇ q̇ = -Σ_j l_j \dot\varphi_j^2 [cos φ_j, sin φ_j], shape ``(..., 2)``."""
+        phi = self._angles(np.asarray(q, dtype=float))
+        phid = np.cumsum(np.asarray(qd, dtype=float), axis=-1)
+        w = -self.link_lengths * phid**2
+        return np.stack(((w * np.cos(phi)).sum(-1), (w * np.sin(phi)).sum(-1)), axis=-1)
+
+    def reach(self) -> float:
+        """Sum of the link lengths [m]."""
+        return float(self.link_lengths.sum())
+
+    def workspace_contains(self, points: FloatArray) -> FloatArray:
+        """True where a point lies in the reachable annulus ``inner_reach <= r <= reach``."""
+        radius = np.linalg.norm(np.asarray(points, dtype=float), axis=-1)
+        tolerance = 1e-9 * self.reach()
+        return (radius <= self.reach() + tolerance) & (radius >= self.inner_reach() - tolerance)
+
+    def inner_reach(self) -> float:
+        """Radius of the unreachable disc around the base [m] (0 if the arm folds onto it)."""
+        lengths = self.link_lengths
+        return float(max(0.0, 2.0 * lengths.max() - lengths.sum()))

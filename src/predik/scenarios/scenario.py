@@ -1,0 +1,101 @@
+"""A scenario: robot, bounds, task, initial state and controller tuning, in one object."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from ..controllers.base import Controller
+from ..controllers.predictive import PredictiveConfig, PredictiveController
+from ..exceptions import InvalidInputError
+from ..limits.bounds import JointBounds
+from ..robots.base import Robot
+from ..tasks.task import Task
+from ..validation import FloatArray, as_float_array, as_order
+
+ControllerFactory = Callable[["Scenario", int], Controller]
+_CONTROLLERS: dict[str, ControllerFactory] = {}
+
+
+def register_controller(name: str, factory: ControllerFactory) -> None:
+    """Make a controller kind available to :meth:`Scenario.make_controller` and the CLI."""
+    _CONTROLLERS[name] = factory
+
+
+def controller_kinds() -> tuple[str, ...]:
+    """Names accepted by :meth:`Scenario.make_controller`."""
+    return tuple(_CONTROLLERS)
+
+
+@dataclass
+class Scenario:
+    """Everything needed to run a controller on a task.
+
+    Attributes:
+        name: Identifier (built-in name or file stem).
+        description: One line for listings.
+        robot: Kinematics.
+        task: The Cartesian task.
+        bounds: Joint bounds.
+        q0: Initial joint positions, shape ``(n,)``; the arm starts at rest.
+        predictive: Tuning of the predictive controller (its ``order`` is the default order).
+        options: Extra settings for other controller kinds (e.g. local-QP parameters).
+    """
+
+    name: str
+    description: str
+    robot: Robot
+    task: Task
+    bounds: JointBounds
+    q0: FloatArray
+    predictive: PredictiveConfig = field(default_factory=PredictiveConfig)
+    options: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.q0 = as_float_array("q0", self.q0, (self.bounds.n_joints,))
+        if self.robot.n_joints != self.bounds.n_joints:
+            raise InvalidInputError(
+                f"the robot has {self.robot.n_joints} joints but the bounds have "
+                f"{self.bounds.n_joints}"
+            )
+
+    @property
+    def sample_time(self) -> float:
+        """Control period T [s]."""
+        return self.predictive.grid.sample_time
+
+    @property
+    def order(self) -> int:
+        """Default integrator order k."""
+        return self.predictive.order
+
+    def initial_state(self, order: int | None = None) -> FloatArray:
+        """ξ0 = [q0, 0, …] (at rest), joint-major, shape ``(n k,)``."""
+        k = self.order if order is None else as_order(order)
+        state = np.zeros((self.bounds.n_joints, k))
+        state[:, 0] = self.q0
+        return state.ravel()
+
+    def with_order(self, order: int) -> Scenario:
+        """A copy whose predictive controller uses order k."""
+        return replace(self, predictive=replace(self.predictive, order=as_order(order)))
+
+    def make_controller(self, kind: str = "predictive", order: int | None = None) -> Controller:
+        """Build a controller of the given kind for this scenario."""
+        k = self.order if order is None else as_order(order)
+        if kind not in _CONTROLLERS:
+            raise InvalidInputError(
+                f"unknown controller {kind!r}; available: {', '.join(controller_kinds())}"
+            )
+        return _CONTROLLERS[kind](self, k)
+
+
+def _predictive(scenario: Scenario, order: int) -> Controller:
+    config = replace(scenario.predictive, order=order)
+    return PredictiveController(scenario.task, scenario.bounds, config)
+
+
+register_controller("predictive", _predictive)

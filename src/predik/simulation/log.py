@@ -1,0 +1,107 @@
+"""The log of a closed-loop run: every state, input, flag and time, savable to ``.npz``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from os import PathLike
+
+import numpy as np
+
+from ..validation import FloatArray
+
+
+@dataclass
+class RunLog:
+    """Arrays of a run with N cycles (states have N + 1 samples).
+
+    Attributes:
+        time: Sample instants [s], ``(N + 1,)``.
+        state: Joint-major states ξ per sample, ``(N + 1, n, k)``.
+        command: Applied inputs ``q^(k)``, ``(N, n)``.
+        level: :class:`~predik.controllers.base.Level` of each cycle, ``(N,)``.
+        cycle_time: Whole cycle (build + solve) [s], ``(N,)``.
+        build_time: QP build and bookkeeping [s], ``(N,)``.
+        solve_time: Time inside the solver [s], ``(N,)``.
+        iterations: Solver iterations, ``(N,)``.
+        solves: QP solves per cycle, ``(N,)``.
+        time_scaling: Progress rate along the task, ``(N,)``.
+        task_time: Time along the reference at each sample [s], ``(N + 1,)`` (equal to
+            ``time`` unless the task was scaled).
+        order: k.
+        sample_time: T [s].
+        cycles_done: Cycles actually run (less than N if interrupted).
+    """
+
+    time: FloatArray
+    state: FloatArray
+    command: FloatArray
+    level: np.ndarray
+    cycle_time: FloatArray
+    build_time: FloatArray
+    solve_time: FloatArray
+    iterations: np.ndarray
+    solves: np.ndarray
+    time_scaling: FloatArray
+    task_time: FloatArray
+    order: int
+    sample_time: float
+    cycles_done: int = 0
+
+    @classmethod
+    def allocate(cls, cycles: int, n_joints: int, order: int, sample_time: float) -> RunLog:
+        """Preallocate a log for ``cycles`` cycles (NaN until written)."""
+        nan = np.nan
+        return cls(
+            time=np.arange(cycles + 1) * sample_time,
+            state=np.full((cycles + 1, n_joints, order), nan),
+            command=np.full((cycles, n_joints), nan),
+            level=np.zeros(cycles, dtype=np.int8),
+            cycle_time=np.full(cycles, nan),
+            build_time=np.full(cycles, nan),
+            solve_time=np.full(cycles, nan),
+            iterations=np.zeros(cycles, dtype=np.int32),
+            solves=np.zeros(cycles, dtype=np.int16),
+            time_scaling=np.ones(cycles),
+            task_time=np.arange(cycles + 1) * sample_time,
+            order=order,
+            sample_time=sample_time,
+        )
+
+    def trimmed(self) -> RunLog:
+        """The part of the log that was run (all of it unless interrupted)."""
+        N = self.cycles_done
+        return RunLog(
+            self.time[: N + 1],
+            self.state[: N + 1],
+            self.command[:N],
+            self.level[:N],
+            self.cycle_time[:N],
+            self.build_time[:N],
+            self.solve_time[:N],
+            self.iterations[:N],
+            self.solves[:N],
+            self.time_scaling[:N],
+            self.task_time[: N + 1],
+            self.order,
+            self.sample_time,
+            N,
+        )
+
+    @property
+    def positions(self) -> FloatArray:
+        """Joint positions per sample, ``(N + 1, n)``."""
+        return self.state[:, :, 0]
+
+    def save(self, path: str | PathLike[str]) -> None:
+        """Write every field to a compressed ``.npz`` file."""
+        np.savez_compressed(path, **{f.name: getattr(self, f.name) for f in fields(self)})
+
+    @classmethod
+    def load(cls, path: str | PathLike[str]) -> RunLog:
+        """Read a log written by :meth:`save`."""
+        with np.load(path) as data:
+            values = {f.name: data[f.name] for f in fields(cls)}
+        values["order"] = int(values["order"])
+        values["sample_time"] = float(values["sample_time"])
+        values["cycles_done"] = int(values["cycles_done"])
+        return cls(**values)

@@ -1,0 +1,159 @@
+"""Tasks: what the controllers need from a Cartesian objective, batched over configurations.
+
+A task has m rows. It gives the task Jacobian J(q) of (2), the error between the reference and
+the current configuration (for the CLIK feedback of DESIGN.md §3), the feed-forward velocity
+ẋ_d(t) of (32)–(33), the acceleration ẍ_d(t) and the bias J̇q̇ of (4).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..exceptions import InvalidInputError, WorkspaceError
+from ..robots.base import Robot
+from ..validation import FloatArray, as_float_array
+from .reference import CartesianReference
+
+_AXES = "xyz"
+
+
+class Task(ABC):
+    """Base class of the tasks the controllers track.
+
+    Attributes:
+        dim: Number m of task rows.
+        duration: Duration of the reference [s].
+        position_rows: Indices of the rows measured in metres.
+        orientation_rows: Indices of the rows measured in radians.
+    """
+
+    dim: int
+    duration: float
+    position_rows: tuple[int, ...]
+    orientation_rows: tuple[int, ...] = ()
+
+    @abstractmethod
+    def jacobian(self, q: FloatArray) -> FloatArray:
+        """J(q), shape ``(..., m, n)``."""
+
+    @abstractmethod
+    def error(self, q: FloatArray, t: ArrayLike) -> FloatArray:
+        """Reference minus actual, ``x_d(t) ⊖ f(q)``, shape ``(..., m)``."""
+
+    @abstractmethod
+    def desired_velocity(self, t: ArrayLike) -> FloatArray:
+        """ẋ_d(t), shape ``(*t.shape, m)``."""
+
+    @abstractmethod
+    def desired_acceleration(self, t: ArrayLike) -> FloatArray:
+        """ẍ_d(t), shape ``(*t.shape, m)``."""
+
+    @abstractmethod
+    def bias_acceleration(self, q: FloatArray, qd: FloatArray) -> FloatArray:
+        """J̇(q, q̇) q̇, shape ``(..., m)``."""
+
+    def check_workspace(self) -> None:  # noqa: B027 - optional hook
+        """Raise :class:`~predik.exceptions.WorkspaceError` if the reference leaves reach.
+
+        The default checks nothing.
+        """
+
+    def error_norms(self, q: FloatArray, t: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Norms of the position error [m] and of the orientation error [rad] per sample."""
+        e = self.error(q, t)
+        pos = np.linalg.norm(e[..., list(self.position_rows)], axis=-1)
+        rot = np.linalg.norm(e[..., list(self.orientation_rows)], axis=-1)
+        return pos, rot
+
+
+def parse_axes(axes: str | None, dim: int) -> tuple[int, ...]:
+    """Turn an axis selection such as ``"xz"`` into row indices; ``None`` selects all."""
+    if axes is None:
+        return tuple(range(dim))
+    if not axes or any(a not in _AXES[:dim] for a in axes) or len(set(axes)) != len(axes):
+        raise InvalidInputError(f"axes must be distinct letters of {_AXES[:dim]!r}, got {axes!r}")
+    return tuple(_AXES.index(a) for a in axes)
+
+
+class PositionTask(Task):
+    """Track the end-effector position of ``robot`` along ``reference``.
+
+    Args:
+        robot: Kinematics, whose ``position_dim`` equals ``reference.dim``.
+        reference: The Cartesian reference x_d(t).
+        axes: Selected axes, e.g. ``"xz"``; default all.
+    """
+
+    def __init__(self, robot: Robot, reference: CartesianReference, axes: str | None = None):
+        if not isinstance(reference, CartesianReference):
+            raise InvalidInputError(
+                f"reference must be a CartesianReference, got {type(reference).__name__}"
+            )
+        if reference.dim != robot.position_dim:
+            raise InvalidInputError(
+                f"reference has dimension {reference.dim} but the robot's end-effector position "
+                f"has dimension {robot.position_dim}"
+            )
+        self.robot = robot
+        self.reference = reference
+        self._rows = parse_axes(axes, robot.position_dim)
+        self.dim = len(self._rows)
+        self.position_rows = tuple(range(self.dim))
+        self.duration = reference.duration
+
+    def __repr__(self) -> str:
+        return f"PositionTask(robot={self.robot!r}, reference={self.reference!r})"
+
+    def jacobian(self, q: FloatArray) -> FloatArray:
+        """Rows of the position Jacobian, shape ``(..., m, n)``."""
+        return self.robot.position_jacobian(q)[..., self._rows, :]
+
+    def error(self, q: FloatArray, t: ArrayLike) -> FloatArray:
+        """``x_d(t) - f(q)`` on the selected axes."""
+        x_d = self.reference.evaluate(t)[0]
+        return (x_d - self.robot.position(q))[..., self._rows]
+
+    def desired_velocity(self, t: ArrayLike) -> FloatArray:
+        """ẋ_d(t) on the selected axes."""
+        return self.reference.evaluate(t)[1][..., self._rows]
+
+    def desired_acceleration(self, t: ArrayLike) -> FloatArray:
+        """ẍ_d(t) on the selected axes."""
+        return self.reference.evaluate(t)[2][..., self._rows]
+
+    def bias_acceleration(self, q: FloatArray, qd: FloatArray) -> FloatArray:
+        """J̇q̇ on the selected axes."""
+        return self.robot.position_bias_acceleration(q, qd)[..., self._rows]
+
+    def check_workspace(self, samples: int = 2001) -> None:
+        """Raise :class:`WorkspaceError` at the first sampled reference point out of reach."""
+        times = np.linspace(0.0, self.duration, samples)
+        points = self.reference.evaluate(times)[0]
+        inside = np.asarray(self.robot.workspace_contains(points), dtype=bool)
+        if not inside.all():
+            i = int(np.argmin(inside))
+            raise WorkspaceError(
+                f"the reference leaves the workspace of {self.robot!r}: at t = {times[i]:.4g} s "
+                f"it asks for the point {np.round(points[i], 6).tolist()}"
+            )
+
+
+def check_initial_error(task: Task, q0: ArrayLike, tolerance: float = 1e-3) -> None:
+    """Raise if the task's start is not met by the initial configuration ``q0``.
+
+    Args:
+        task: The task.
+        q0: Initial joint positions, shape ``(n,)``.
+        tolerance: Largest accepted error norm (metres and radians alike).
+    """
+    q = as_float_array("q0", q0, (None,))
+    error = task.error(q, 0.0)
+    norm = float(np.linalg.norm(error))
+    if norm > tolerance:
+        raise WorkspaceError(
+            f"the initial configuration q0 = {np.round(q, 6).tolist()} misses the task's start by "
+            f"{norm:.4g} (tolerance {tolerance:g}); the error is {np.round(error, 6).tolist()}"
+        )

@@ -1,0 +1,213 @@
+"""Control instants t̄ and prediction instants τ of the horizon (Section 3.1, Table 1).
+
+All times are relative to the current instant t0 and in seconds. The input is a staircase
+(piecewise-constant) function: step ``i`` (1-based, as in the paper) holds ``u_i`` on
+``[b_{i-1}, b_i)`` with ``b_0 = 0``. ``control_ends`` stores ``b_1 … b_c``; the paper's
+``Δt̄ = [b_1 - b_0, …, b_c - b_{c-1}]`` is :attr:`TimeGrid.control_durations`.
+
+Table 1 lists t̄ as ``0, T, …, 5T, 10T, …, 25T``: these are the instants at which the steps
+*start*; see DESIGN.md §3 and :meth:`TimeGrid.from_step_starts`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from .exceptions import InvalidInputError
+from .validation import FloatArray, as_increasing, as_positive_float, readonly
+
+Tail = Literal["zero", "hold"]
+TAILS: tuple[Tail, ...] = ("zero", "hold")
+
+
+@dataclass(frozen=True)
+class TimeGrid:
+    """The horizons of one predictive cycle.
+
+    Attributes:
+        sample_time: Period T of the control loop [s]; the first input is applied for T.
+        control_ends: Ends ``b_1 < … < b_c`` of the input steps [s], shape ``(c,)``.
+        prediction_times: Prediction instants ``τ_1 < … < τ_p`` [s], shape ``(p,)``.
+        tail: Input after the control horizon ``b_c``: ``"zero"`` (eq. 19 read literally,
+            the default) or ``"hold"`` (the last step lasts for ever).
+    """
+
+    sample_time: float
+    control_ends: FloatArray
+    prediction_times: FloatArray
+    tail: Tail = "zero"
+    control_durations: FloatArray = field(init=False, repr=False)
+    prediction_weights: FloatArray = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        sample_time = as_positive_float("sample_time", self.sample_time)
+        ends = as_increasing("control_ends", self.control_ends)
+        taus = as_increasing("prediction_times", self.prediction_times)
+        if self.tail not in TAILS:
+            raise InvalidInputError(f"tail must be one of {TAILS}, got {self.tail!r}")
+        if ends[0] < sample_time * (1.0 - 1e-12):
+            raise InvalidInputError(
+                f"control_ends[0] = {ends[0]!r} s is shorter than sample_time = {sample_time!r} s:"
+                " the first input is applied for a whole sample, so its step must last at least T"
+            )
+        object.__setattr__(self, "sample_time", sample_time)
+        object.__setattr__(self, "control_ends", readonly(ends))
+        object.__setattr__(self, "prediction_times", readonly(taus))
+        # Δt̄ of (38): durations of the input steps, (c,)
+        object.__setattr__(
+            self, "control_durations", readonly(np.diff(np.concatenate(([0.0], ends))))
+        )
+        # Δτ̄ of (38): diag(τ_1, τ_2 - τ_1, …), (p,)
+        object.__setattr__(
+            self, "prediction_weights", readonly(np.diff(np.concatenate(([0.0], taus))))
+        )
+
+    @property
+    def n_control(self) -> int:
+        """Number c of control instants (input steps)."""
+        return int(self.control_ends.size)
+
+    @property
+    def n_prediction(self) -> int:
+        """Number p of prediction instants."""
+        return int(self.prediction_times.size)
+
+    @property
+    def control_horizon(self) -> float:
+        """End ``b_c`` of the last input step [s]."""
+        return float(self.control_ends[-1])
+
+    @property
+    def prediction_horizon(self) -> float:
+        """Last prediction instant ``τ_p`` [s]."""
+        return float(self.prediction_times[-1])
+
+    @classmethod
+    def from_step_starts(
+        cls,
+        step_starts: ArrayLike,
+        prediction_times: ArrayLike,
+        sample_time: float,
+        tail: Tail = "zero",
+    ) -> TimeGrid:
+        """Build a grid from the instants at which the input steps start (Table 1's t̄).
+
+        The first start must be 0. Step ``i`` ends where step ``i+1`` starts; the last step
+        lasts as long as the one before it (one step only: one sample).
+
+        Args:
+            step_starts: ``t̄ = [0, t̄_2, …, t̄_c]`` [s], strictly increasing.
+            prediction_times: ``τ_1 … τ_p`` [s], strictly increasing and positive.
+            sample_time: Period T [s].
+            tail: Input after the control horizon, ``"zero"`` or ``"hold"``.
+        """
+        starts = as_increasing("step_starts", step_starts, strictly_positive=False)
+        if starts[0] != 0.0:
+            raise InvalidInputError(f"step_starts[0] must be 0, got {starts[0]!r}")
+        last = starts[-1] - starts[-2] if starts.size > 1 else as_positive_float("T", sample_time)
+        ends = np.concatenate((starts[1:], [starts[-1] + last]))
+        return cls(sample_time, ends, np.asarray(prediction_times, dtype=float), tail)
+
+    @classmethod
+    def table1(cls, sample_time: float = 1e-3, tail: Tail = "zero") -> TimeGrid:
+        """The paper's Table 1: ``N_p = 40`` prediction and ``N_c = 10`` control instants.
+
+        τ = T, 2T, …, 5T, 10T, …, 30T, 40T, …, 80T, 105T, …, 705T and
+        t̄ = 0, T, …, 5T, 10T, …, 25T (step starts), so that the steps end at the first ten
+        prediction instants ``T … 5T, 10T … 30T``.
+        """
+        T = as_positive_float("sample_time", sample_time)
+        multiples = np.concatenate(
+            (
+                np.arange(1, 6),  # T … 5T
+                np.arange(10, 31, 5),  # 10T … 30T
+                np.arange(40, 81, 10),  # 40T … 80T
+                np.arange(105, 706, 25),  # 105T … 705T
+            )
+        )
+        starts = np.concatenate((np.arange(0, 6), np.arange(10, 26, 5)))
+        return cls.from_step_starts(starts * T, multiples * T, T, tail)
+
+    @classmethod
+    def uniform(
+        cls,
+        sample_time: float,
+        n_control: int,
+        n_prediction: int,
+        tail: Tail = "zero",
+    ) -> TimeGrid:
+        """Classic discrete-time MPC grid: every instant one sample apart."""
+        T = as_positive_float("sample_time", sample_time)
+        if n_control < 1 or n_prediction < 1:
+            raise InvalidInputError(
+                f"n_control and n_prediction must be >= 1, got {n_control} and {n_prediction}"
+            )
+        return cls(T, T * np.arange(1, n_control + 1), T * np.arange(1, n_prediction + 1), tail)
+
+    @classmethod
+    def geometric(
+        cls,
+        sample_time: float,
+        n_control: int,
+        n_prediction: int,
+        prediction_horizon: float,
+        control_horizon: float | None = None,
+        tail: Tail = "zero",
+    ) -> TimeGrid:
+        """Irregular grid: the first instant at T, then spacing growing geometrically.
+
+        Useful for scaling studies: any number of instants spanning a fixed horizon.
+
+        Args:
+            sample_time: Period T [s].
+            n_control: Number c of input steps.
+            n_prediction: Number p of prediction instants.
+            prediction_horizon: Last prediction instant τ_p [s].
+            control_horizon: Last step end b_c [s]; default ``prediction_horizon / 20``,
+                at least ``c`` samples.
+            tail: Input after the control horizon.
+        """
+        T = as_positive_float("sample_time", sample_time)
+        horizon = as_positive_float("prediction_horizon", prediction_horizon)
+        if control_horizon is None:
+            control_horizon = max(horizon / 20.0, n_control * T)
+        return cls(
+            T,
+            _geometric_instants(
+                T, n_control, as_positive_float("control_horizon", control_horizon)
+            ),
+            _geometric_instants(T, n_prediction, horizon),
+            tail,
+        )
+
+
+def _geometric_instants(first: float, count: int, last: float) -> FloatArray:
+    """``count`` increasing instants from ``first`` to ``last`` with geometric spacing."""
+    if count < 1:
+        raise InvalidInputError(f"number of instants must be >= 1, got {count}")
+    if count == 1:
+        return np.array([first])
+    if last < count * first * (1.0 - 1e-12):
+        raise InvalidInputError(
+            f"a horizon of {last!r} s cannot hold {count} instants at least {first!r} s apart"
+        )
+    if np.isclose(last, count * first):
+        return first * np.arange(1, count + 1)
+    # Solve first * (r**count - 1) / (r - 1) == last for the ratio r > 1 by bisection.
+    low, high = 1.0, 2.0
+    while first * (high**count - 1.0) / (high - 1.0) < last:
+        high *= 2.0
+    for _ in range(200):
+        mid = 0.5 * (low + high)
+        if first * (mid**count - 1.0) / (mid - 1.0) < last:
+            low = mid
+        else:
+            high = mid
+    spacing = first * high ** np.arange(count)
+    instants = np.cumsum(spacing)
+    instants[-1] = last
+    return instants

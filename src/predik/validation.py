@@ -1,0 +1,102 @@
+"""Input checks shared by every public constructor.
+
+Each function returns a clean ``float64`` copy of its argument or raises
+:class:`~predik.exceptions.InvalidInputError` with a message of the form
+``"<name> must have shape (4,), got (3,)"``. Copies matter: a user who later edits the array they
+passed in must not change a controller that was built from it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .exceptions import InvalidInputError
+
+FloatArray = NDArray[np.floating[Any]]
+
+
+def as_float_array(
+    name: str,
+    value: ArrayLike,
+    shape: Sequence[int | None] | None = None,
+    *,
+    allow_inf: bool = False,
+) -> FloatArray:
+    """Convert ``value`` to a new float64 array and check its shape and values.
+
+    Args:
+        name: Name of the parameter, used in error messages.
+        value: Anything NumPy can turn into an array.
+        shape: Expected shape; ``None`` entries match any length.
+        allow_inf: Accept ``±inf`` (for unbounded limits). NaN is never accepted.
+
+    Returns:
+        A writable float64 copy of ``value``.
+
+    Raises:
+        InvalidInputError: On a shape mismatch, a non-numeric value, NaN or (unless allowed) inf.
+    """
+    try:
+        array = np.array(value, dtype=np.float64, copy=True)
+    except (TypeError, ValueError) as error:
+        raise InvalidInputError(f"{name} must be numeric, got {value!r}") from error
+    if shape is not None:
+        expected = tuple(shape)
+        pairs = zip(array.shape, expected, strict=False)
+        if array.ndim != len(expected) or any(w is not None and g != w for g, w in pairs):
+            shown = "(" + ", ".join("*" if s is None else str(s) for s in expected)
+            shown += ",)" if len(expected) == 1 else ")"
+            raise InvalidInputError(f"{name} must have shape {shown}, got {array.shape}")
+    if np.isnan(array).any():
+        index = tuple(int(i) for i in np.argwhere(np.isnan(array))[0])
+        raise InvalidInputError(f"{name} contains NaN at index {index if array.ndim else ()}")
+    if not allow_inf and np.isinf(array).any():
+        index = tuple(int(i) for i in np.argwhere(np.isinf(array))[0])
+        raise InvalidInputError(f"{name} must be finite, got inf at index {index}")
+    return array
+
+
+def as_positive_float(name: str, value: float, *, allow_zero: bool = False) -> float:
+    """Check that ``value`` is a finite positive (or, if allowed, non-negative) number."""
+    try:
+        number = float(value)
+    except (TypeError, ValueError) as error:
+        raise InvalidInputError(f"{name} must be a number, got {value!r}") from error
+    if not np.isfinite(number) or number < 0.0 or (number == 0.0 and not allow_zero):
+        qualifier = "non-negative" if allow_zero else "positive"
+        raise InvalidInputError(f"{name} must be a finite {qualifier} number, got {value!r}")
+    return number
+
+
+def as_increasing(name: str, value: ArrayLike, *, strictly_positive: bool = True) -> FloatArray:
+    """Check that ``value`` is a non-empty, strictly increasing 1-D array of finite times."""
+    times = as_float_array(name, value, (None,))
+    if times.size == 0:
+        raise InvalidInputError(f"{name} must not be empty")
+    steps = np.diff(times)
+    if (steps <= 0.0).any():
+        i = int(np.argmax(steps <= 0.0))
+        raise InvalidInputError(
+            f"{name} must be strictly increasing, got {name}[{i}] = {times[i]!r} "
+            f">= {name}[{i + 1}] = {times[i + 1]!r}"
+        )
+    if strictly_positive and times[0] <= 0.0:
+        raise InvalidInputError(f"{name} must be positive, got {name}[0] = {times[0]!r}")
+    return times
+
+
+def as_order(value: int) -> int:
+    """Check the integrator order k of (5): 1 (velocity), 2 (acceleration) or 3 (jerk)."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value not in (1, 2, 3):
+        raise InvalidInputError(f"order must be 1, 2 or 3, got {value!r}")
+    return int(value)
+
+
+def readonly(array: FloatArray) -> FloatArray:
+    """Mark a precomputed constant array read-only and return it."""
+    array.setflags(write=False)
+    return array
