@@ -1,0 +1,1 @@
+"""The ``predik`` command line: a thin layer over the library."""

@@ -1,0 +1,100 @@
+"""Helpers shared by the commands: loading scenarios, progress bars, tables, error handling."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Any
+
+import click
+from rich.console import Console
+from rich.markup import escape
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.table import Table
+
+from ..exceptions import PredikError
+from ..scenarios.loader import load_scenario
+from ..scenarios.scenario import Scenario
+
+console = Console(stderr=True)
+
+
+def stdout_console() -> Console:
+    """Console for results: as wide as the terminal, or 160 columns when redirected."""
+    out = Console()
+    return out if out.is_terminal else Console(width=160)
+
+
+def open_scenario(name_or_path: str) -> Scenario:
+    """Load a scenario or exit with its error message."""
+    try:
+        return load_scenario(name_or_path)
+    except PredikError as error:
+        raise click.ClickException(str(error)) from error
+
+
+@contextmanager
+def progress_bar(description: str, total: int) -> Iterator[Any]:
+    """A rich progress bar on stderr; yields a ``callback(done, total)``."""
+    with Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total} cycles"),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        console=console,
+        transient=False,
+        disable=not console.is_terminal,
+    ) as progress:
+        task_id = progress.add_task(description, total=total)
+
+        def update(done: int, expected: int) -> None:
+            progress.update(task_id, completed=done, total=expected)
+
+        yield update
+
+
+def _fmt(value: float, unit: str = "") -> str:
+    return f"{value:.3g}{unit}"
+
+
+def metrics_table(rows: list[dict[str, Any]], title: str = "metrics") -> Table:
+    """A readable table of DESIGN.md §4 metrics, one row per run."""
+    table = Table(title=title)
+    for header in (
+        "controller",
+        "k",
+        "task err max [m]",
+        "task err rms [m]",
+        "viol q / q̇ / q̈",
+        "peak |q̇| [rad/s]",
+        "peak |q̈| [rad/s²]",
+        "control rms",
+        "fallback",
+        "cycle median / p99 [µs]",
+    ):
+        table.add_column(escape(header), justify="right")
+    for m in rows:
+        v = m["violation"]
+        table.add_row(
+            m["controller"],
+            str(m["order"]),
+            _fmt(m["task_error_max"]),
+            _fmt(m["task_error_rms"]),
+            f"{_fmt(v['position'])} / {_fmt(v['velocity'])} / {_fmt(v['acceleration'])}",
+            _fmt(m["peak"]["velocity"]),
+            _fmt(m["peak"]["acceleration"]),
+            _fmt(m["control_rms"]),
+            str(m["fallback_cycles"]),
+            f"{m['cycle_time_s']['median'] * 1e6:.0f} / {m['cycle_time_s']['p99'] * 1e6:.0f}",
+        )
+    return table
+
+
+def write_json(path: str | Path, data: Any) -> None:
+    """Write JSON, creating the parent folder."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    target.write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")

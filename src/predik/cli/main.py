@@ -1,0 +1,18 @@
+"""Entry point of the ``predik`` command."""
+
+from __future__ import annotations
+
+import click
+
+from .. import __version__
+from .run import run, scenarios
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(__version__, prog_name="predik")
+def main() -> None:
+    """predik: predictive redundancy resolution for robot manipulators."""
+
+
+main.add_command(run)
+main.add_command(scenarios)

@@ -1,0 +1,76 @@
+"""Figures of one run: joint positions, velocities, accelerations with their bounds, task error.
+
+Every function returns the figure (and axes); nothing is shown. ``save_run_figures`` writes the
+PNGs that ``predik run --plots DIR`` produces.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..limits.bounds import DERIVATIVE_NAMES, UNITS  # noqa: E402
+from ..simulation.metrics import joint_profiles  # noqa: E402
+
+if TYPE_CHECKING:
+    from ..scenarios.scenario import Scenario
+    from ..simulation.loop import RunResult
+
+
+def joint_figure(result: RunResult, scenario: Scenario, derivative: int) -> tuple[Any, Any]:
+    """q^(d) of every joint over time, one panel per joint, bounds dashed in grey."""
+    log = result.log
+    profiles = joint_profiles(log)
+    values = profiles[derivative]
+    times = log.time[: values.shape[0]]
+    n = values.shape[1]
+    fig, axes = plt.subplots(n, 1, figsize=(8, 1.6 * n + 0.8), sharex=True, squeeze=False)
+    lo, hi = scenario.bounds.of(derivative)
+    label = f"{DERIVATIVE_NAMES[derivative]} [{UNITS[derivative]}]"
+    for i, ax in enumerate(axes[:, 0]):
+        ax.plot(times, values[:, i], color="tab:blue", lw=1.2, label=result.metrics["controller"])
+        for bound in (lo[i], hi[i]):
+            if np.isfinite(bound):
+                ax.axhline(bound, color="0.4", ls="--", lw=0.9)
+        ax.set_ylabel(f"joint {i + 1}")
+        ax.grid(alpha=0.3)
+    axes[0, 0].set_title(f"{scenario.name}: joint {label}, k = {log.order} (dashed: bounds)")
+    axes[-1, 0].set_xlabel("time [s]")
+    fig.tight_layout()
+    return fig, axes
+
+
+def task_error_figure(result: RunResult, scenario: Scenario) -> tuple[Any, Any]:
+    """Norm of the end-effector position error over time (log scale)."""
+    log = result.log
+    error, _ = scenario.task.error_norms(log.positions, log.task_time)
+    fig, ax = plt.subplots(figsize=(8, 3))
+    ax.semilogy(log.time, np.maximum(error, 1e-12), color="tab:blue")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("task error [m]")
+    ax.set_title(f"{scenario.name}: end-effector position error, k = {log.order}")
+    ax.grid(alpha=0.3, which="both")
+    fig.tight_layout()
+    return fig, ax
+
+
+def save_run_figures(result: RunResult, scenario: Scenario, folder: str | Path) -> list[Path]:
+    """Write positions.png, velocities.png, accelerations.png and task_error.png."""
+    target = Path(folder)
+    target.mkdir(parents=True, exist_ok=True)
+    paths = []
+    names = ("positions.png", "velocities.png", "accelerations.png")
+    figures = [(joint_figure(result, scenario, d)[0], names[d]) for d in range(3)]
+    figures.append((task_error_figure(result, scenario)[0], "task_error.png"))
+    for fig, name in figures:
+        path = target / name
+        fig.savefig(path, dpi=120)
+        plt.close(fig)
+        paths.append(path)
+    return paths

@@ -1,0 +1,355 @@
+"""Scenario files (TOML): the format of README.md "Scenario files", read into a Scenario.
+
+Sections: ``[robot]`` and ``[task]`` are required; ``[bounds]``, ``[initial]``,
+``[controller]`` and ``[options]`` are optional, every key having a default. Unknown keys are
+an error that names the key. Robot and task types are open: a module can add one with
+:func:`register_robot_type` / :func:`register_task_type` (e.g. ``"urdf"`` with the [robots]
+extra).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable, Mapping
+from dataclasses import replace
+from pathlib import Path as FilePath
+from typing import Any
+
+import numpy as np
+
+from ..controllers.predictive import PredictiveConfig
+from ..costs.base import Cost
+from ..costs.terms import InputEffort, JointRangeAvailability, MinimumEffort
+from ..exceptions import InvalidInputError, PredikError, ScenarioError
+from ..limits.bounds import DERIVATIVE_NAMES, JointBounds
+from ..robots.base import Robot
+from ..robots.initial import closest_configuration
+from ..robots.planar import PlanarArm
+from ..tasks.paths import Circle, Line, Path, Waypoints
+from ..tasks.reference import CartesianReference
+from ..tasks.task import PositionTask, Task
+from ..tasks.timing import Quintic, TimingLaw, Trapezoidal
+from ..timegrid import TimeGrid
+from .builtin import builtin_scenarios, get_builtin
+from .scenario import Scenario
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+Table = dict[str, Any]
+RobotBuilder = Callable[[Table], tuple[Robot, JointBounds | None]]
+TaskBuilder = Callable[[Table, Robot], Task]
+
+_ROBOT_TYPES: dict[str, RobotBuilder] = {}
+_TASK_TYPES: dict[str, TaskBuilder] = {}
+
+_SECTIONS = ("name", "description", "robot", "task", "bounds", "initial", "controller", "options")
+
+
+def register_robot_type(name: str, builder: RobotBuilder) -> None:
+    """Add a ``[robot] type``: ``builder(table) -> (robot, default bounds or None)``."""
+    _ROBOT_TYPES[name] = builder
+
+
+def register_task_type(name: str, builder: TaskBuilder) -> None:
+    """Add a ``[task] type``: ``builder(table, robot) -> task``."""
+    _TASK_TYPES[name] = builder
+
+
+def check_keys(table: Mapping[str, Any], allowed: tuple[str, ...], where: str) -> None:
+    """Raise :class:`ScenarioError` naming the first key of ``table`` not in ``allowed``."""
+    for key in table:
+        if key not in allowed:
+            raise ScenarioError(
+                f"unknown key {key!r} in {where}; allowed keys: {', '.join(allowed)}"
+            )
+
+
+def require(table: Mapping[str, Any], key: str, where: str) -> Any:
+    """``table[key]`` or a :class:`ScenarioError` saying it is missing."""
+    if key not in table:
+        raise ScenarioError(f"{where} needs the key {key!r}")
+    return table[key]
+
+
+def load_scenario(name_or_path: str | FilePath) -> Scenario:
+    """A built-in scenario by name, or a scenario read from a TOML file.
+
+    Raises:
+        ScenarioError: Unknown name, missing or unreadable file, malformed content.
+    """
+    text = str(name_or_path)
+    if text in builtin_scenarios():
+        return get_builtin(text)
+    path = FilePath(text)
+    if not path.suffix == ".toml" and not path.exists():
+        return get_builtin(text)  # raises with the list of built-ins
+    if not path.is_file():
+        raise ScenarioError(f"scenario file {text!r} does not exist")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
+        raise ScenarioError(f"cannot read scenario file {text!r}: {error}") from error
+    return scenario_from_dict(data, default_name=path.stem, base_dir=path.parent)
+
+
+def scenario_from_dict(
+    data: Mapping[str, Any], default_name: str = "scenario", base_dir: FilePath | None = None
+) -> Scenario:
+    """Build a scenario from the parsed TOML tables (see README.md for the format)."""
+    check_keys(data, _SECTIONS, "the scenario file")
+    try:
+        robot_table = dict(_table(data, "robot", required=True))
+        if base_dir is not None:
+            robot_table.setdefault("base_dir", str(base_dir))
+        robot, default_bounds = _build_robot(robot_table)
+        bounds = _build_bounds(_table(data, "bounds"), robot.n_joints, default_bounds)
+        task = _build_task(_table(data, "task", required=True), robot)
+        task.check_workspace()
+        predictive = _build_controller(_table(data, "controller"), robot.n_joints)
+        q0 = _initial_configuration(_table(data, "initial"), robot, task, bounds)
+        return Scenario(
+            name=str(data.get("name", default_name)),
+            description=str(data.get("description", "")),
+            robot=robot,
+            task=task,
+            bounds=bounds,
+            q0=q0,
+            predictive=predictive,
+            options=dict(_table(data, "options")),
+        )
+    except ScenarioError:
+        raise
+    except PredikError as error:
+        raise ScenarioError(f"invalid scenario: {error}") from error
+
+
+def _table(data: Mapping[str, Any], key: str, required: bool = False) -> Table:
+    value = data.get(key)
+    if value is None:
+        if required:
+            raise ScenarioError(f"the scenario file needs a [{key}] table")
+        return {}
+    if not isinstance(value, dict):
+        raise ScenarioError(f"[{key}] must be a table, got {type(value).__name__}")
+    return value
+
+
+def _build_robot(table: Table) -> tuple[Robot, JointBounds | None]:
+    kind = str(table.get("type", "planar"))
+    if kind not in _ROBOT_TYPES:
+        extra = " (install predik[robots] for 'urdf')" if kind == "urdf" else ""
+        raise ScenarioError(
+            f"unknown robot type {kind!r}; available: {', '.join(sorted(_ROBOT_TYPES))}{extra}"
+        )
+    return _ROBOT_TYPES[kind]({k: v for k, v in table.items() if k != "type"})
+
+
+def _planar(table: Table) -> tuple[Robot, JointBounds | None]:
+    check_keys(table, ("link_lengths", "base_dir"), "[robot] (type 'planar')")
+    return PlanarArm(require(table, "link_lengths", "[robot] (type 'planar')")), None
+
+
+def _bound_keys() -> tuple[str, ...]:
+    keys: list[str] = []
+    for name in DERIVATIVE_NAMES:
+        keys += [f"{name}_min", f"{name}_max"]
+        if name != "position":
+            keys.append(name)
+    return tuple(keys)
+
+
+def _build_bounds(table: Table, n: int, defaults: JointBounds | None) -> JointBounds:
+    check_keys(table, _bound_keys(), "[bounds]")
+    values: dict[str, Any] = {}
+    for d, name in enumerate(DERIVATIVE_NAMES):
+        if defaults is not None:
+            lo, hi = defaults.of(d)
+        else:
+            lo, hi = np.full(n, -np.inf), np.full(n, np.inf)
+        if name in table:
+            if f"{name}_min" in table or f"{name}_max" in table:
+                raise ScenarioError(f"[bounds] gives {name!r} together with {name}_min/_max")
+            limit = np.broadcast_to(np.asarray(table[name], dtype=float), (n,))
+            lo, hi = -limit, limit
+        lo = table.get(f"{name}_min", lo)
+        hi = table.get(f"{name}_max", hi)
+        values[f"{name}_min"] = np.broadcast_to(np.asarray(lo, dtype=float), (n,)).copy()
+        values[f"{name}_max"] = np.broadcast_to(np.asarray(hi, dtype=float), (n,)).copy()
+    return JointBounds(**values)
+
+
+_PATH_KEYS = {
+    "circle": ("center", "radius", "start_angle", "turns", "basis"),
+    "line": ("start", "end"),
+    "waypoints": ("points",),
+}
+_TIMING_KEYS = ("timing", "duration", "acceleration_time")
+
+
+def build_path(table: Table, where: str = "[task]") -> Path:
+    """The path of a task table: ``path = "circle" | "line" | "waypoints"`` and its keys."""
+    kind = str(table.get("path", "circle"))
+    if kind not in _PATH_KEYS:
+        raise ScenarioError(f"unknown path {kind!r} in {where}; available: {', '.join(_PATH_KEYS)}")
+    args = {key: table[key] for key in _PATH_KEYS[kind] if key in table}
+    if kind == "circle":
+        return Circle(
+            require(table, "center", where),
+            require(table, "radius", where),
+            **{k: v for k, v in args.items() if k not in ("center", "radius")},
+        )
+    if kind == "line":
+        return Line(require(table, "start", where), require(table, "end", where))
+    return Waypoints(require(table, "points", where))
+
+
+def build_timing(table: Table, where: str = "[task]") -> TimingLaw:
+    """The timing law of a task table: ``timing = "trapezoidal" | "quintic"``."""
+    kind = str(table.get("timing", "trapezoidal"))
+    duration = float(require(table, "duration", where))
+    if kind == "trapezoidal":
+        return Trapezoidal(duration, float(table.get("acceleration_time", duration / 6.0)))
+    if kind == "quintic":
+        if "acceleration_time" in table:
+            raise ScenarioError(f"acceleration_time in {where} applies to 'trapezoidal' only")
+        return Quintic(duration)
+    raise ScenarioError(f"unknown timing {kind!r} in {where}; available: trapezoidal, quintic")
+
+
+def path_keys(table: Table) -> tuple[str, ...]:
+    """Keys a task table may hold for its path and timing law."""
+    kind = str(table.get("path", "circle"))
+    return ("path", *_PATH_KEYS.get(kind, ()), *_TIMING_KEYS)
+
+
+def _build_task(table: Table, robot: Robot) -> Task:
+    kind = str(table.get("type", "position"))
+    if kind not in _TASK_TYPES:
+        raise ScenarioError(
+            f"unknown task type {kind!r}; available: {', '.join(sorted(_TASK_TYPES))}"
+        )
+    return _TASK_TYPES[kind]({k: v for k, v in table.items() if k != "type"}, robot)
+
+
+def _position_task(table: Table, robot: Robot) -> Task:
+    check_keys(table, (*path_keys(table), "axes"), "[task] (type 'position')")
+    reference = CartesianReference(build_path(table), build_timing(table))
+    return PositionTask(robot, reference, table.get("axes"))
+
+
+_CONTROLLER_KEYS = (
+    "order",
+    "sample_time",
+    "grid",
+    "tail",
+    "cost",
+    "input_weight",
+    "range_weight",
+    "clik_gain",
+    "relinearize",
+    "rate_limit",
+    "soft_beyond_control_horizon",
+    "solver",
+    "solver_settings",
+    "start_tolerance",
+)
+_GRID_KEYS = (
+    "step_starts",
+    "control_ends",
+    "prediction_times",
+    "n_control",
+    "n_prediction",
+    "prediction_horizon",
+    "control_horizon",
+)
+
+
+def _build_grid(value: Any, sample_time: float, tail: Any) -> TimeGrid:
+    if value is None or value == "table1":
+        return TimeGrid.table1(sample_time, tail)
+    if not isinstance(value, dict):
+        raise ScenarioError(f"[controller] grid must be 'table1' or a table, got {value!r}")
+    check_keys(value, _GRID_KEYS, "[controller.grid]")
+    if "prediction_times" in value:
+        if "step_starts" in value:
+            return TimeGrid.from_step_starts(
+                value["step_starts"], value["prediction_times"], sample_time, tail
+            )
+        return TimeGrid(
+            sample_time,
+            require(value, "control_ends", "[controller.grid]"),
+            value["prediction_times"],
+            tail,
+        )
+    return TimeGrid.geometric(
+        sample_time,
+        int(require(value, "n_control", "[controller.grid]")),
+        int(require(value, "n_prediction", "[controller.grid]")),
+        float(require(value, "prediction_horizon", "[controller.grid]")),
+        value.get("control_horizon"),
+        tail,
+    )
+
+
+def _build_cost(name: str, input_weight: float, range_weight: Any) -> Cost:
+    if name == "joint-range":
+        return JointRangeAvailability(W=range_weight) + InputEffort(input_weight)
+    if name == "minimum-effort":
+        return MinimumEffort()
+    raise ScenarioError(f"unknown cost {name!r}; available: joint-range, minimum-effort")
+
+
+def _build_controller(table: Table, n: int) -> PredictiveConfig:
+    check_keys(table, _CONTROLLER_KEYS, "[controller]")
+    sample_time = float(table.get("sample_time", 1e-3))
+    tail = table.get("tail", "zero")
+    config = PredictiveConfig(
+        order=int(table.get("order", 2)),
+        grid=_build_grid(table.get("grid"), sample_time, tail),
+        cost=_build_cost(
+            str(table.get("cost", "joint-range")),
+            float(table.get("input_weight", 5e-3)),
+            table.get("range_weight"),
+        ),
+    )
+    simple = {
+        key: table[key]
+        for key in (
+            "clik_gain",
+            "relinearize",
+            "rate_limit",
+            "soft_beyond_control_horizon",
+            "solver",
+            "solver_settings",
+            "start_tolerance",
+        )
+        if key in table
+    }
+    try:
+        return replace(config, **simple)
+    except TypeError as error:
+        raise ScenarioError(f"invalid [controller] value: {error}") from error
+
+
+def _initial_configuration(
+    table: Table, robot: Robot, task: Task, bounds: JointBounds
+) -> np.ndarray:
+    check_keys(table, ("q",), "[initial]")
+    if "q" in table:
+        return np.asarray(table["q"], dtype=float)
+    finder = getattr(task, "initial_configuration", None)
+    if callable(finder):
+        return np.asarray(finder(bounds), dtype=float)
+    if isinstance(task, PositionTask):
+        start = task.reference.evaluate(0.0)[0]
+        if len(task.position_rows) != robot.position_dim:
+            raise ScenarioError("[initial] q is required when the task selects axes")
+        return closest_configuration(robot, start, bounds)
+    raise InvalidInputError("[initial] q is required for this task type")
+
+
+register_robot_type("planar", _planar)
+register_task_type("position", _position_task)
