@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import click
+
 from ..exceptions import PredikError
 from ..scenarios.builtin import builtin_scenarios
 from ..scenarios.scenario import controller_kinds

@@ -12,11 +12,11 @@ from typing import TYPE_CHECKING, Any
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from ..limits.bounds import DERIVATIVE_NAMES, UNITS  # noqa: E402
-from ..simulation.metrics import joint_profiles  # noqa: E402
+from ..limits.bounds import DERIVATIVE_NAMES, UNITS
+from ..simulation.metrics import joint_profiles
 
 if TYPE_CHECKING:
     from ..scenarios.scenario import Scenario

@@ -84,7 +84,7 @@ def load_scenario(name_or_path: str | FilePath) -> Scenario:
     if text in builtin_scenarios():
         return get_builtin(text)
     path = FilePath(text)
-    if not path.suffix == ".toml" and not path.exists():
+    if path.suffix != ".toml" and not path.exists():
         return get_builtin(text)  # raises with the list of built-ins
     if not path.is_file():
         raise ScenarioError(f"scenario file {text!r} does not exist")
