@@ -156,7 +156,7 @@ class PredictionModel:
         """
         instants = as_float_array("times", times, (None,))
         if (instants < 0.0).any():
-            raise InvalidInputError(f"times must be non-negative, got {instants.min()!r}")
+            raise InvalidInputError(f"times must be non-negative, got {instants.min()}")
         return joint_response(
             self.order,
             self._check_derivative(derivative),

@@ -51,7 +51,7 @@ class TimeGrid:
             raise InvalidInputError(f"tail must be one of {TAILS}, got {self.tail!r}")
         if ends[0] < sample_time * (1.0 - 1e-12):
             raise InvalidInputError(
-                f"control_ends[0] = {ends[0]!r} s is shorter than sample_time = {sample_time!r} s:"
+                f"control_ends[0] = {ends[0]} s is shorter than sample_time = {sample_time!r} s:"
                 " the first input is applied for a whole sample, so its step must last at least T"
             )
         object.__setattr__(self, "sample_time", sample_time)
@@ -107,7 +107,7 @@ class TimeGrid:
         """
         starts = as_increasing("step_starts", step_starts, strictly_positive=False)
         if starts[0] != 0.0:
-            raise InvalidInputError(f"step_starts[0] must be 0, got {starts[0]!r}")
+            raise InvalidInputError(f"step_starts[0] must be 0, got {starts[0]}")
         last = starts[-1] - starts[-2] if starts.size > 1 else as_positive_float("T", sample_time)
         ends = np.concatenate((starts[1:], [starts[-1] + last]))
         return cls(sample_time, ends, np.asarray(prediction_times, dtype=float), tail)

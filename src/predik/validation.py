@@ -81,11 +81,11 @@ def as_increasing(name: str, value: ArrayLike, *, strictly_positive: bool = True
     if (steps <= 0.0).any():
         i = int(np.argmax(steps <= 0.0))
         raise InvalidInputError(
-            f"{name} must be strictly increasing, got {name}[{i}] = {times[i]!r} "
-            f">= {name}[{i + 1}] = {times[i + 1]!r}"
+            f"{name} must be strictly increasing, got {name}[{i}] = {times[i]} "
+            f">= {name}[{i + 1}] = {times[i + 1]}"
         )
     if strictly_positive and times[0] <= 0.0:
-        raise InvalidInputError(f"{name} must be positive, got {name}[0] = {times[0]!r}")
+        raise InvalidInputError(f"{name} must be positive, got {name}[0] = {times[0]}")
     return times
 
 

@@ -49,13 +49,13 @@ class JointBounds:
             if bad.any():
                 i = int(np.argmax(bad))
                 raise InvalidInputError(
-                    f"bounds.{name}_min[{i}] = {lo[i]!r} exceeds bounds.{name}_max[{i}] = {hi[i]!r}"
+                    f"bounds.{name}_min[{i}] = {lo[i]} exceeds bounds.{name}_max[{i}] = {hi[i]}"
                 )
             if name != "position" and ((lo > 0.0) | (hi < 0.0)).any():
                 i = int(np.argmax((lo > 0.0) | (hi < 0.0)))
                 raise InvalidInputError(
                     f"bounds on {name} must contain 0 (to allow rest), got joint {i}: "
-                    f"[{lo[i]!r}, {hi[i]!r}]"
+                    f"[{lo[i]}, {hi[i]}]"
                 )
             object.__setattr__(self, f"{name}_min", readonly(lo))
             object.__setattr__(self, f"{name}_max", readonly(hi))
@@ -119,6 +119,6 @@ class JointBounds:
             if bad.any():
                 i = int(np.argmax(bad))
                 raise InvalidInputError(
-                    f"initial {DERIVATIVE_NAMES[d]} of joint {i} is {value[i]!r} {UNITS[d]}, "
-                    f"outside its bounds [{lo[i]!r}, {hi[i]!r}]"
+                    f"initial {DERIVATIVE_NAMES[d]} of joint {i} is {value[i]} {UNITS[d]}, "
+                    f"outside its bounds [{lo[i]}, {hi[i]}]"
                 )

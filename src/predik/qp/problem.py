@@ -98,7 +98,7 @@ class QuadraticProgram:
             if (lo > hi).any():
                 i = int(np.argmax(lo > hi))
                 raise InvalidInputError(
-                    f"{name}[{i}] = {lo[i]!r} exceeds its upper bound {hi[i]!r}"
+                    f"{name}[{i}] = {lo[i]} exceeds its upper bound {hi[i]}"
                 )
         return cls(
             Hm,

@@ -35,7 +35,7 @@ class PlanarArm:
         if (lengths <= 0.0).any():
             i = int(np.argmax(lengths <= 0.0))
             raise InvalidInputError(
-                f"link_lengths must be positive, got link_lengths[{i}] = {lengths[i]!r}"
+                f"link_lengths must be positive, got link_lengths[{i}] = {lengths[i]}"
             )
         self.link_lengths = readonly(lengths)
         self.n_joints = int(lengths.size)
