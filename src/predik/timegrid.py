@@ -129,8 +129,9 @@ class TimeGrid:
                 np.arange(105, 706, 25),  # 105T … 705T
             )
         )
-        starts = np.concatenate((np.arange(0, 6), np.arange(10, 26, 5)))
-        return cls.from_step_starts(starts * T, multiples * T, T, tail)
+        # Steps start at 0, T … 5T, 10T … 25T; their ends are taken from τ itself so that they
+        # equal the first ten prediction instants bit for bit (25T + 5T can differ from 30T).
+        return cls(T, multiples[:10] * T, multiples * T, tail)
 
     @classmethod
     def uniform(
