@@ -1,0 +1,142 @@
+r"""The textbook baseline: pseudo-inverse resolution with null-space joint centering.
+
+Velocity level (k = 1), after Liégeois (1977):
+
+.. math::
+
+    \dot q = J^+ (\dot x_d(t + T/2) + K e) + (I - J^+ J)\,\dot q_0, \qquad
+    \dot q_0 = -k_0\, D^{-2} (q - \bar q),
+
+where :math:`D = \mathrm{diag}(Q_{max} - Q_{min})/2` normalises each joint by its half range
+(a joint with an unbounded range is not centred), q̄ is the mid-range and k_0 [1/s] the
+centering gain. The method does not know the bounds: the command is then saturated joint by
+joint to the velocity bounds and to the one-step position bounds
+:math:`(Q_{min} - q)/T \le \dot q \le (Q_{max} - q)/T`. A saturated cycle deforms the task; it is
+reported as :attr:`Level.TASK_RELAXED` with status ``"saturated"``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from ..exceptions import InvalidInputError
+from ..limits.bounds import JointBounds
+from ..tasks.task import Task, check_initial_error
+from ..validation import FloatArray, as_positive_float
+from .base import Controller, Level, StepResult, as_initial_state, braking_command
+
+
+@dataclass(frozen=True)
+class PseudoInverseConfig:
+    """Tuning of :class:`PseudoInverseController`.
+
+    Attributes:
+        sample_time: T [s].
+        clik_gain: K [1/s] of the task feedback (the predictive controller's default).
+        centering_gain: k_0 [1/s] of the null-space joint centering.
+        rcond: Relative cut-off of small singular values in J⁺.
+        start_tolerance: Largest accepted task error at the initial state.
+    """
+
+    sample_time: float = 1e-3
+    clik_gain: float = 100.0
+    centering_gain: float = 10.0
+    rcond: float = 1e-6
+    start_tolerance: float = 1e-3
+
+    def __post_init__(self) -> None:
+        as_positive_float("sample_time", self.sample_time)
+        as_positive_float("clik_gain", self.clik_gain, allow_zero=True)
+        as_positive_float("centering_gain", self.centering_gain, allow_zero=True)
+        as_positive_float("rcond", self.rcond)
+        as_positive_float("start_tolerance", self.start_tolerance)
+
+
+class PseudoInverseController(Controller):
+    """Pseudo-inverse with null-space joint centering, saturated at the bounds (k = 1).
+
+    Args:
+        task: The Cartesian task.
+        bounds: Joint bounds (position and velocity are enforced by saturation).
+        config: Tuning; see :class:`PseudoInverseConfig`.
+    """
+
+    name = "pinv"
+    order = 1
+
+    def __init__(
+        self, task: Task, bounds: JointBounds, config: PseudoInverseConfig | None = None
+    ) -> None:
+        self.config = config or PseudoInverseConfig()
+        self.task = task
+        self.bounds = bounds
+        self.sample_time = self.config.sample_time
+        q_lo, q_hi = bounds.of(0)
+        finite = np.isfinite(q_lo) & np.isfinite(q_hi) & (q_hi > q_lo)
+        half = np.where(finite, 0.5 * (q_hi - q_lo), 1.0)
+        self._centering = np.where(finite, self.config.centering_gain / half**2, 0.0)  # (n,)
+        self._q_bar = bounds.mid_range
+        self._last_state: FloatArray | None = None
+        self._started = False
+
+    def __repr__(self) -> str:
+        return f"PseudoInverseController(n_joints={self.n_joints})"
+
+    def reset(self, xi0: ArrayLike, t0: float = 0.0) -> None:
+        """Validate ξ0 (bounds, task start)."""
+        state = as_initial_state(xi0, self.bounds, 1).reshape(self.n_joints, 1)
+        check_initial_error(self.task, state[:, 0], self.config.start_tolerance)
+        self._last_state = state
+        self._started = True
+
+    def unsaturated(self, q: FloatArray, t: float) -> FloatArray:
+        """The Liégeois command before saturation [rad/s], shape ``(n,)``."""
+        task = self.task
+        J = task.jacobian(q)
+        J_pinv = np.linalg.pinv(J, rcond=self.config.rcond)  # (n, m)
+        reference = task.desired_velocity(t + 0.5 * self.sample_time)
+        reference = reference + self.config.clik_gain * task.error(q, t)
+        centering = -self._centering * (q - self._q_bar)
+        return J_pinv @ reference + centering - J_pinv @ (J @ centering)
+
+    def step(self, xi: ArrayLike, t: float) -> StepResult:
+        """The saturated pseudo-inverse command for the next sample."""
+        if not self._started:
+            raise InvalidInputError("call reset(xi0) before step()")
+        start = time.perf_counter()
+        state = self._measured_state(xi)
+        if state is None:
+            last = (
+                self._last_state if self._last_state is not None else np.zeros((self.n_joints, 1))
+            )
+            command = braking_command(last, self.bounds, 1, self.sample_time)
+            elapsed = time.perf_counter() - start
+            return StepResult(
+                command, Level.FAULT, "state measurement contains NaN or inf", 0, 0, elapsed, 0.0
+            )
+        q = state[:, 0]
+        raw = self.unsaturated(q, t)
+        q_lo, q_hi = self.bounds.of(0)
+        v_lo, v_hi = self.bounds.of(1)
+        # One-step position bounds, clipped into the velocity bounds (so that lo <= hi).
+        lo = np.clip((q_lo - q) / self.sample_time, v_lo, v_hi)
+        hi = np.clip((q_hi - q) / self.sample_time, v_lo, v_hi)
+        command = np.clip(raw, lo, hi)
+        saturated = int(np.count_nonzero(command != raw))
+        self._last_state = state
+        level = Level.TASK_RELAXED if saturated else Level.NOMINAL
+        elapsed = time.perf_counter() - start
+        return StepResult(
+            command,
+            level,
+            "saturated" if saturated else "optimal",
+            0,
+            0,
+            elapsed,
+            0.0,
+            extra={"saturated_joints": float(saturated)},
+        )
