@@ -24,10 +24,10 @@ class Level(IntEnum):
     """How a cycle was solved, from nominal to the last resort.
 
     NOMINAL: the QP with every hard row. SOFT_TAIL: state bounds after the control horizon
-    relaxed (the hard problem was infeasible). SOFT_STATE: every state bound relaxed.
-    TASK_RELAXED: the task equality turned into a penalty (the path is deformed). SCALED: the
-    task was slowed in time (see task scaling). FAULT: no solution or bad data; a braking
-    command was sent.
+    relaxed (the hard problem was infeasible). SOFT_STATE: every state bound relaxed (with task
+    scaling, if enabled). TASK_RELAXED: the task equality turned into a penalty (the path is
+    deformed). SCALED: the task slowed in time (:mod:`predik.controllers.scaling`), bounds kept.
+    FAULT: no solution or bad data; a braking command was sent.
     """
 
     NOMINAL = 0
@@ -50,7 +50,8 @@ class StepResult:
         solves: Number of QP solves in the cycle.
         build_time: Time spent building the QP(s) [s].
         solve_time: Time spent in the solver(s) [s].
-        time_scaling: Progress rate along the task (1 nominal; < 1 when slowed).
+        time_scaling: Mean progress rate along the task over the sample (1 nominal, < 1 when
+            slowed): the task clock advances by ``time_scaling * T``.
     """
 
     command: FloatArray

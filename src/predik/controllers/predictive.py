@@ -38,6 +38,7 @@ from ..tasks.task import Task, check_initial_error
 from ..timegrid import TimeGrid
 from ..validation import FloatArray, as_order, as_positive_float
 from .base import Controller, Level, StepResult, as_initial_state, braking_command
+from .scaling import ScalingWeights, scaled_problem
 
 
 @dataclass(frozen=True)
@@ -56,6 +57,10 @@ class PredictiveConfig:
             enforces the acceleration bounds, which the paper's (36) does not).
         solver: QP backend name.
         solver_settings: Options passed to the backend.
+        task_scaling: When the QP is infeasible, slow the progress along the task (one scaling
+            variable per control instant, :mod:`predik.controllers.scaling`) before relaxing
+            any bound inside the control horizon.
+        scaling_weights: Penalties on slowing down.
         task_penalty: Weight of the task residual when the task must be relaxed (last resort).
         start_tolerance: Largest accepted task error at the initial state.
     """
@@ -69,6 +74,8 @@ class PredictiveConfig:
     rate_limit: bool = False
     solver: str = "daqp"
     solver_settings: dict[str, Any] = field(default_factory=dict)
+    task_scaling: bool = True
+    scaling_weights: ScalingWeights = field(default_factory=ScalingWeights)
     task_penalty: float = 1e6
     start_tolerance: float = 1e-3
 
@@ -152,6 +159,12 @@ class PredictiveController(Controller):
         self._fallback_solver: QPSolver = make_solver(
             self.config.solver, self.config.solver_settings
         )
+        self._scaling_solver: QPSolver = make_solver(
+            self.config.solver, self.config.solver_settings
+        )
+        self._feedforward = np.zeros((c, m))  # ẋ_d at the control instants, for task scaling
+        self._delay = 0.0  # [s] lost by task scaling: the task clock is σ = t - delay
+        self._scaling = 1.0  # last applied progress rate s_1
         self._z = np.zeros(model.n_state + n)  # [ξ0; u_prev]
         self._q_lin = np.zeros((c, n))
         self.plan = np.zeros((c, n))
@@ -180,8 +193,16 @@ class PredictiveController(Controller):
         self._z[:] = 0.0
         self.plan[:] = 0.0
         self._last_state = state
+        self._delay = 0.0
+        self._scaling = 1.0
         self._solver.reset()
+        self._scaling_solver.reset()
         self._started = True
+
+    @property
+    def delay(self) -> float:
+        """Time lost so far by task scaling [s]; the task clock is σ = t - delay."""
+        return self._delay
 
     def build(self, xi: ArrayLike, t: float) -> QuadraticProgram:
         """Write the QP of the cycle at time t with state ξ into :attr:`problem` and return it.
@@ -214,8 +235,11 @@ class PredictiveController(Controller):
         A_eq = self.problem.A[: c * m].reshape(c, m, c, n)
         np.multiply(J[:, :, None, :], self._F1c[:, None, :, None], out=A_eq)
         free_velocity = self._L1c @ state.T  # (c, n)
-        error = task.error(state[:, 0], t)  # (m,)
-        reference = task.desired_velocity(t + ends) + self.config.clik_gain * self._decay * error
+        sigma = t - self._delay  # task clock
+        error = task.error(state[:, 0], sigma)  # (m,)
+        # Along the horizon the task clock is predicted to run at the last applied rate.
+        self._feedforward[:] = task.desired_velocity(sigma + self._scaling * ends)
+        reference = self._feedforward + self.config.clik_gain * self._decay * error
         b_eq = (reference - np.einsum("iaj,ij->ia", J, free_velocity)).ravel()
         self.problem.lower[: c * m] = b_eq
         self.problem.upper[: c * m] = b_eq
@@ -223,39 +247,53 @@ class PredictiveController(Controller):
     def solve(self, problem: QuadraticProgram | None = None) -> tuple[QPSolution, Level]:
         """Solve the cycle's QP with the fallbacks of DESIGN.md §3.
 
+        Order: the nominal QP (bounds after the control horizon soft); with task scaling, the
+        scaled QP (:attr:`Level.SCALED`), then the scaled QP with every state bound soft
+        (:attr:`Level.SOFT_STATE`); without it, the nominal QP with every state bound soft; then
+        the task as a penalty (:attr:`Level.TASK_RELAXED`).
+
         Returns:
-            The accepted solution and its level. If every attempt failed the solution has
+            The accepted solution and its level. For the scaled levels ``x`` holds
+            ``[u; s]`` (``n c + c`` entries). If every attempt failed the solution has
             ``x = None`` and the level is :attr:`Level.FAULT`.
         """
         problem = self.problem if problem is None else problem
         solution = self._solver.solve(problem)
         if solution.found:
             return solution, Level.SOFT_TAIL if solution.status == "soft" else Level.NOMINAL
-        relaxed = QuadraticProgram(
-            problem.H,
-            problem.g,
-            problem.A,
-            problem.lower,
-            problem.upper,
-            problem.lb,
-            problem.ub,
-            problem.n_eq,
-            self._all_soft,
+        attempts: list[tuple[QuadraticProgram, QPSolver, Level]] = []
+        if self.config.task_scaling:
+            durations = self.model.grid.control_durations
+            for soft, level in ((problem.soft, Level.SCALED), (self._all_soft, Level.SOFT_STATE)):
+                scaled = scaled_problem(
+                    problem, self._feedforward, durations, soft, self.config.scaling_weights
+                )
+                attempts.append((scaled, self._scaling_solver, level))
+        else:
+            relaxed = QuadraticProgram(
+                problem.H, problem.g, problem.A, problem.lower, problem.upper, problem.lb,
+                problem.ub, problem.n_eq, self._all_soft,
+            )  # fmt: skip
+            attempts.append((relaxed, self._fallback_solver, Level.SOFT_STATE))
+        attempts.append(
+            (self._task_penalised(problem), self._fallback_solver, Level.TASK_RELAXED)
         )
-        second = self._fallback_solver.solve(relaxed)
-        second.iterations += solution.iterations
-        second.solve_time += solution.solve_time
-        if second.found:
-            return second, Level.SOFT_STATE
-        third = self._fallback_solver.solve(self._task_penalised(problem))
-        third.iterations += second.iterations
-        third.solve_time += second.solve_time
-        if third.found:
-            return third, Level.TASK_RELAXED
-        return third, Level.FAULT
+        iterations, solve_time = solution.iterations, solution.solve_time
+        for candidate, solver, level in attempts:
+            solution = solver.solve(candidate)
+            iterations += solution.iterations
+            solve_time += solution.solve_time
+            solution.iterations, solution.solve_time = iterations, solve_time
+            if solution.found:
+                return solution, level
+        return solution, Level.FAULT
 
     def _task_penalised(self, problem: QuadraticProgram) -> QuadraticProgram:
-        """The task equality as a penalty ρ‖A_eq u - b_eq‖², every bound row soft."""
+        """The task equality as a penalty ρ‖A_eq u - b_eq‖²; the bound rows as in ``problem``.
+
+        The bounds inside the control horizon stay hard: a deformed path is better than a
+        command that leaves the joint bounds at the next samples.
+        """
         rho = self.config.task_penalty
         A_eq, b_eq, n_eq = problem.A_eq, problem.b_eq, problem.n_eq
         H = problem.H + 2.0 * rho * A_eq.T @ A_eq
@@ -269,7 +307,7 @@ class PredictiveController(Controller):
             problem.lb,
             problem.ub,
             0,
-            np.ones(problem.A.shape[0] - n_eq, bool),
+            problem.soft[n_eq:],
         )
 
     def step(self, xi: ArrayLike, t: float) -> StepResult:
@@ -281,18 +319,20 @@ class PredictiveController(Controller):
         if state is None:
             return self._fault("state measurement contains NaN or inf", start)
         self._load_state(state)
-        iterations, solve_time, solves = 0, 0.0, 0
+        iterations, solve_time, solves, scaling = 0, 0.0, 0, 1.0
         for _ in range(1 + self.config.relinearize):
             self._write_task_rows(state, t)
             solution, level = self.solve()
-            solve_time += solution.solve_time
-            iterations += solution.iterations
+            solve_time = solution.solve_time + (solve_time if solves else 0.0)
+            iterations = solution.iterations + (iterations if solves else 0)
             solves += 1
             if solution.x is None:
                 return self._fault(
                     f"QP failed: {solution.status} {solution.raw}", start, solve_time, iterations
                 )
-            self.plan[:] = solution.x.reshape(self._c, self._n)
+            nv = self.problem.n_variables
+            self.plan[:] = solution.x[:nv].reshape(self._c, self._n)
+            scaling = float(np.clip(solution.x[nv], 0.0, 1.0)) if solution.x.size > nv else 1.0
             # Re-linearise at the positions the new plan predicts at b_i.
             self._q_lin[:] = self._L0c @ state.T + self._F0c @ self.plan
         # The solver meets the box to its tolerance (1e-6); the applied command meets it exactly.
@@ -301,10 +341,16 @@ class PredictiveController(Controller):
         self._q_lin[:] = self._L0s @ state.T + self._F0s @ self.plan
         self._z[self._n * self.order :] = command
         self._last_state = state
+        # Progress over the sample: for k = 1 the velocity is constant, s_1 T; for k >= 2 it
+        # ramps from the previous rate to s_1, so the mean rate is the trapezoid of the two.
+        rate = scaling if self.order == 1 else 0.5 * (self._scaling + scaling)
+        self._delay += (1.0 - rate) * self.sample_time
+        self._scaling = scaling
         total = time.perf_counter() - start
         return StepResult(
-            command, level, solution.status, iterations, solves, total - solve_time, solve_time
-        )
+            command, level, solution.status, iterations, solves, total - solve_time, solve_time,
+            time_scaling=rate,
+        )  # fmt: skip
 
     def _fault(
         self, reason: str, start: float, solve_time: float = 0.0, iterations: int = 0
