@@ -67,7 +67,17 @@ _SENSE_EQUALITY, _SENSE_SOFT = 5, 8
 
 
 class DaqpSolver(QPSolver):
-    """DAQP (dual active set) through its reusable ``daqp.Model``.
+    r"""DAQP (dual active set) through its reusable ``daqp.Model``, fed in LDP form.
+
+    DAQP works on the least-distance problem of the QP: with the Cholesky factor
+    :math:`H = R^T R` and :math:`v = R x`, the QP is
+    :math:`\min \tfrac12 \|v\|^2 + (R^{-T} g)^T v` subject to the rows
+    :math:`[R^{-1}; A R^{-1}]\,v` within ``[lb; lower]``, ``[ub; upper]``. DAQP recomputes
+    :math:`A R^{-1}` in full (``O(m n²)``) whenever ``A`` or ``H`` changes; this class does the
+    transformation itself and passes DAQP the identity Hessian, for which DAQP's update is only
+    ``O(m n)``. ``H`` is factorised once and kept while it does not change; only the rows of ``A``
+    that differ from the previous call are transformed again (for the predictive controller,
+    the task rows (33)). The active set of the previous call is the warm start.
 
     Args:
         settings: DAQP settings (``primal_tol``, ``iter_limit``, …). Soft rows are relaxed
@@ -96,42 +106,102 @@ class DaqpSolver(QPSolver):
 
     def solve(self, problem: QuadraticProgram) -> QPSolution:
         """Set up (first call, or a new structure) or update, then solve."""
-        nv = problem.n_variables
-        bupper = np.minimum(np.concatenate((problem.ub, problem.upper)), _DAQP_INF)
-        blower = np.maximum(np.concatenate((problem.lb, problem.lower)), -_DAQP_INF)
-        signature = (nv, problem.A.shape[0], problem.n_eq, problem.soft.tobytes())
         start = time.perf_counter()
+        signature = (problem.n_variables, problem.A.shape[0], problem.n_eq, problem.soft.tobytes())
         try:
             if signature != self._signature or self._model is None:
-                sense = np.zeros(nv + problem.A.shape[0], dtype=np.int32)
-                sense[nv : nv + problem.n_eq] = _SENSE_EQUALITY
-                sense[nv:][problem.soft] = _SENSE_SOFT
-                self._model = self._daqp.Model()
-                self._model.settings = self.settings
-                flag = self._model.setup(problem.H, problem.g, problem.A, bupper, blower, sense)
-                flag = flag[0] if isinstance(flag, tuple) else flag
+                flag = self._setup(problem)
                 if flag < 0:
                     self.reset()
                     return self._failure(start, {"setup_exitflag": int(flag)})
                 self._signature = signature
             else:
-                self._model.update(
-                    H=problem.H, f=problem.g, A=problem.A, bupper=bupper, blower=blower
-                )
-            x, fval, exitflag, info = self._model.solve()
-        except (ValueError, RuntimeError, TypeError) as error:
+                self._update(problem)
+            v, fval, exitflag, info = self._model.solve()
+        except (ValueError, RuntimeError, TypeError, np.linalg.LinAlgError) as error:
             self.reset()
             return self._failure(start, {"exception": repr(error)})
-        elapsed = time.perf_counter() - start
         status = _DAQP_STATUS.get(int(exitflag), "failed")
         raw = {"exitflag": int(exitflag), "iterations": int(info["iterations"])}
         if status in ("optimal", "soft"):
-            solution = np.array(x, dtype=float)
+            solution = self._Rinv @ v  # x = R^{-1} v
+            elapsed = time.perf_counter() - start
             if np.isfinite(solution).all():
                 return QPSolution(solution, status, raw["iterations"], elapsed, float(fval), raw)
             status = "failed"
         self.reset()
-        return QPSolution(None, status, raw["iterations"], elapsed, float("nan"), raw)
+        return QPSolution(
+            None, status, raw["iterations"], time.perf_counter() - start, float("nan"), raw
+        )
+
+    def _setup(self, problem: QuadraticProgram) -> int:
+        """Factorise H, transform every row, allocate the buffers and set DAQP up."""
+        nv, n_rows = problem.n_variables, problem.A.shape[0]
+        self._H = problem.H.copy()
+        R = np.linalg.cholesky(self._H).T  # upper triangular, H = R^T R
+        self._Rinv = np.linalg.solve(R, np.eye(nv))  # (nv, nv), upper triangular
+        self._A = problem.A.copy()
+        self._M = np.empty((nv + n_rows, nv))  # LDP rows: box first, then A
+        self._M[:nv] = self._Rinv
+        np.matmul(self._A, self._Rinv, out=self._M[nv:])
+        self._f = problem.g @ self._Rinv  # R^{-T} g, (nv,)
+        self._bupper = np.empty(nv + n_rows)
+        self._blower = np.empty(nv + n_rows)
+        self._write_bounds(problem)
+        sense = np.zeros(nv + n_rows, dtype=np.int32)
+        sense[nv : nv + problem.n_eq] = _SENSE_EQUALITY
+        sense[nv:][problem.soft] = _SENSE_SOFT
+        self._model = self._daqp.Model()
+        self._model.settings = self.settings
+        flag = self._model.setup(np.eye(nv), self._f, self._M, self._bupper, self._blower, sense)
+        return int(flag[0] if isinstance(flag, tuple) else flag)
+
+    def _update(self, problem: QuadraticProgram) -> None:
+        """Pass DAQP the new gradient, bounds and (only where A changed) LDP rows."""
+        if not np.array_equal(problem.H, self._H):
+            self._H[:] = problem.H
+            R = np.linalg.cholesky(self._H).T
+            self._Rinv[:] = np.linalg.solve(R, np.eye(problem.n_variables))
+            self._A[:] = problem.A
+            self._M[: problem.n_variables] = self._Rinv
+            np.matmul(self._A, self._Rinv, out=self._M[problem.n_variables :])
+            changed = True
+        else:
+            changed = self._refresh_rows(problem)
+        np.matmul(problem.g, self._Rinv, out=self._f)
+        self._write_bounds(problem)
+        if changed:
+            self._model.update(f=self._f, A=self._M, bupper=self._bupper, blower=self._blower)
+        else:
+            self._model.update(f=self._f, bupper=self._bupper, blower=self._blower)
+
+    def _refresh_rows(self, problem: QuadraticProgram) -> bool:
+        """Transform again the rows of A that changed since the last call; True if any did.
+
+        The equality rows (the task rows of the predictive controller) are compared and
+        transformed as one block; the inequality rows are compared as a whole first, which is
+        the cheap test that they did not change.
+        """
+        A, nv, n_eq = problem.A, problem.n_variables, problem.n_eq
+        changed = False
+        if n_eq and not np.array_equal(A[:n_eq], self._A[:n_eq]):
+            self._A[:n_eq] = A[:n_eq]
+            np.matmul(self._A[:n_eq], self._Rinv, out=self._M[nv : nv + n_eq])
+            changed = True
+        if np.array_equal(A[n_eq:], self._A[n_eq:]):
+            return changed
+        rows = n_eq + np.flatnonzero(np.not_equal(A[n_eq:], self._A[n_eq:]).any(axis=1))
+        self._A[rows] = A[rows]
+        self._M[nv + rows] = self._A[rows] @ self._Rinv
+        return True
+
+    def _write_bounds(self, problem: QuadraticProgram) -> None:
+        """``[lb; lower]`` and ``[ub; upper]`` with infinities clipped to DAQP's 1e30."""
+        nv = problem.n_variables
+        np.minimum(problem.ub, _DAQP_INF, out=self._bupper[:nv])
+        np.minimum(problem.upper, _DAQP_INF, out=self._bupper[nv:])
+        np.maximum(problem.lb, -_DAQP_INF, out=self._blower[:nv])
+        np.maximum(problem.lower, -_DAQP_INF, out=self._blower[nv:])
 
     @staticmethod
     def _failure(start: float, raw: dict[str, Any]) -> QPSolution:
