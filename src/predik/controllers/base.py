@@ -115,24 +115,31 @@ class Controller(ABC):
 
 
 def braking_command(
-    state: FloatArray, bounds: JointBounds, order: int, sample_time: float
+    state: FloatArray,
+    bounds: JointBounds,
+    order: int,
+    sample_time: float,
+    previous: FloatArray | None = None,
 ) -> FloatArray:
     """A command within the bounds that brings the joints toward rest.
 
-    k = 1: zero velocity. k = 2: the acceleration that cancels the velocity in one sample,
-    clipped to the acceleration bounds. k = 3: the jerk that cancels the acceleration in one
-    sample, clipped to the jerk bounds.
+    The target is zero velocity (k = 1), the acceleration that cancels the velocity in one
+    sample (k = 2) or the jerk that cancels the acceleration (k = 3); it is clipped first to
+    what the bound on q^(k+1) allows from the previous command (if given), then to the bounds
+    on q^(k) itself.
 
     Args:
-        state: Last valid state, shape ``(n, k)``.
+        state: Last valid (or predicted) state, shape ``(n, k)``.
         bounds: Joint bounds.
         order: k.
         sample_time: T [s].
+        previous: Command applied during the last sample, shape ``(n,)``.
     """
-    if order == 1:
-        return np.clip(np.zeros(state.shape[0]), *bounds.of(1))
-    lo, hi = bounds.of(order)
-    return np.clip(-state[:, order - 1] / sample_time, lo, hi)
+    target = np.zeros(state.shape[0]) if order == 1 else -state[:, order - 1] / sample_time
+    if order < 3 and previous is not None:
+        rate_lo, rate_hi = bounds.of(order + 1)
+        target = np.clip(target, previous + rate_lo * sample_time, previous + rate_hi * sample_time)
+    return np.clip(target, *bounds.of(order))
 
 
 def as_initial_state(xi0: ArrayLike, bounds: JointBounds, order: int) -> FloatArray:

@@ -27,11 +27,11 @@ from numpy.typing import ArrayLike
 
 from ..costs.base import Cost
 from ..costs.terms import paper_cost
-from ..exceptions import InvalidInputError
+from ..exceptions import InvalidInputError, PredikError
 from ..limits.bounds import JointBounds
 from ..limits.horizon import input_box, input_rate_rows, state_bound_rows
 from ..limits.rows import stack_rows
-from ..model import PredictionModel
+from ..model import PredictionModel, zero_order_hold
 from ..qp.problem import QuadraticProgram
 from ..qp.solvers import QPSolution, QPSolver, make_solver
 from ..tasks.task import Task, check_initial_error
@@ -169,6 +169,7 @@ class PredictiveController(Controller):
         self._q_lin = np.zeros((c, n))
         self.plan = np.zeros((c, n))
         self._last_state: FloatArray | None = None
+        self._hold = zero_order_hold(k, self.sample_time)  # (E, g): one-sample transition
         self._started = False
 
     def __repr__(self) -> str:
@@ -322,7 +323,14 @@ class PredictiveController(Controller):
         iterations, solve_time, solves, scaling = 0, 0.0, 0, 1.0
         for _ in range(1 + self.config.relinearize):
             self._write_task_rows(state, t)
-            solution, level = self.solve()
+            n_eq = self.problem.n_eq
+            if not (np.isfinite(self.problem.A[:n_eq]).all()
+                    and np.isfinite(self.problem.upper[:n_eq]).all()):  # fmt: skip
+                return self._fault("kinematics returned NaN or inf", start)
+            try:
+                solution, level = self.solve()
+            except (PredikError, ArithmeticError, RuntimeError, ValueError) as error:
+                return self._fault(f"QP solver raised {error!r}", start)
             solve_time = solution.solve_time + (solve_time if solves else 0.0)
             iterations = solution.iterations + (iterations if solves else 0)
             solves += 1
@@ -340,7 +348,8 @@ class PredictiveController(Controller):
         # The next cycle linearises at the positions this plan predicts at T + b_i.
         self._q_lin[:] = self._L0s @ state.T + self._F0s @ self.plan
         self._z[self._n * self.order :] = command
-        self._last_state = state
+        E, g = self._hold
+        self._last_state = state @ E.T + command[:, None] * g  # predicted next state
         # Progress over the sample: for k = 1 the velocity is constant, s_1 T; for k >= 2 it
         # ramps from the previous rate to s_1, so the mean rate is the trapezoid of the two.
         rate = scaling if self.order == 1 else 0.5 * (self._scaling + scaling)
@@ -355,17 +364,31 @@ class PredictiveController(Controller):
     def _fault(
         self, reason: str, start: float, solve_time: float = 0.0, iterations: int = 0
     ) -> StepResult:
-        """Send the braking command from the last valid state and flag the cycle."""
+        """Send the braking command from the last valid state and flag the cycle.
+
+        The last valid state is propagated with the braking command, so that a run of faulty
+        cycles keeps braking from where the joints are predicted to be (not from a stale state).
+        With task scaling on, the task clock stops while braking and the progress rate restarts
+        from 0 afterwards, so the task resumes where the arm stopped instead of far ahead.
+        """
         state = (
             self._last_state if self._last_state is not None else np.zeros((self._n, self.order))
         )
-        command = braking_command(state, self.bounds, self.order, self.sample_time)
+        previous = self._z[self._n * self.order :]
+        command = braking_command(state, self.bounds, self.order, self.sample_time, previous)
+        E, g = self._hold
+        self._last_state = state @ E.T + command[:, None] * g
         self._z[self._n * self.order :] = command
         self._solver.reset()
+        rate = 1.0
+        if self.config.task_scaling:
+            rate = self._scaling = 0.0
+            self._delay += self.sample_time
         total = time.perf_counter() - start
         return StepResult(
-            command, Level.FAULT, reason, iterations, 1, total - solve_time, solve_time
-        )
+            command, Level.FAULT, reason, iterations, 1, total - solve_time, solve_time,
+            time_scaling=rate,
+        )  # fmt: skip
 
     def predicted(self, derivative: int = 0) -> FloatArray:
         """Predicted q^(d) of the last accepted plan from the last state, shape ``(p, n)``."""
