@@ -1,0 +1,239 @@
+"""Robots described by URDF (needs the [robots] extra): built-ins, TOML types, the pink baseline.
+
+Imported by :mod:`predik.scenarios` only when Pinocchio is importable. It registers
+
+- the built-in scenarios ``panda-circle`` and ``ur5-line``;
+- the TOML robot type ``"urdf"`` and the task type ``"pose"``;
+- the controller kind ``"pink"`` (pink's differential IK at velocity level; building it raises a
+  clear error when pin-pink is not installed).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path as FilePath
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..controllers.base import Controller
+from ..controllers.pink_ik import PinkController
+from ..controllers.predictive import PredictiveConfig
+from ..costs.terms import InputEffort, JointRangeAvailability, paper_cost
+from ..exceptions import InvalidInputError, ScenarioError
+from ..limits.bounds import JointBounds
+from ..robots.base import Robot
+from ..robots.models import model_info
+from ..robots.pinocchio import PinocchioRobot
+from ..tasks.orientation import FixedOrientation, OrientationReference, SlerpOrientation
+from ..tasks.paths import Circle, Line
+from ..tasks.pose import PoseTask
+from ..tasks.reference import CartesianReference
+from ..tasks.task import PositionTask, Task, check_initial_error
+from ..tasks.timing import Trapezoidal
+from ..timegrid import TimeGrid
+from ..validation import FloatArray, as_float_array
+from .builtin import register_scenario
+from .loader import (
+    build_path,
+    build_timing,
+    check_keys,
+    path_keys,
+    register_robot_type,
+    register_task_type,
+)
+from .scenario import Scenario, register_controller
+
+PANDA_CIRCLE_RADIUS = 0.15  # [m]
+PANDA_CIRCLE_DURATION = 4.0  # [s]
+UR5_LINE_DISPLACEMENT = (0.0, 0.3, -0.2)  # [m]
+UR5_LINE_DURATION = 3.0  # [s]
+
+
+def panda_circle() -> Scenario:
+    """Franka Panda (7 joints, fingers locked) draws a vertical circle, orientation fixed.
+
+    The hand's TCP starts at the Panda's "ready" pose q0 = [0, −π/4, 0, −3π/4, 0, π/2, π/4]
+    (at p0 ≈ (0.307, 0, 0.487) m, pointing down) and draws a circle of radius 0.15 m in the
+    vertical plane x = p0_x in front of the robot (the y-z plane), centre 0.15 m below p0, once
+    in 4 s with a trapezoidal speed (0.5 s acceleration phase, peak 0.27 m/s), keeping its
+    orientation. k = 2, 1 kHz, Table 1's horizons, the paper's cost (38)+(41), the datasheet's
+    acceleration and jerk limits, position and velocity limits from the URDF.
+    """
+    robot = PinocchioRobot.from_model("panda")
+    q0 = as_float_array("home", robot_home("panda"), (robot.n_joints,))
+    p0, R0 = robot.frame_pose(q0)
+    r = PANDA_CIRCLE_RADIUS
+    circle = Circle(p0 - [0.0, 0.0, r], r, start_angle=np.pi / 2, basis=[[0, 1, 0], [0, 0, 1]])
+    reference = CartesianReference(circle, Trapezoidal(PANDA_CIRCLE_DURATION, 0.5))
+    task = PoseTask(robot, reference, FixedOrientation(R0))
+    task.check_workspace()
+    check_initial_error(task, q0, 1e-9)
+    return Scenario(
+        name="panda-circle",
+        description="Franka Panda, circle r = 0.15 m in a vertical plane, orientation fixed, 4 s",
+        robot=robot,
+        task=task,
+        bounds=robot.bounds,
+        q0=q0,
+        predictive=PredictiveConfig(order=2, grid=TimeGrid.table1(1e-3), cost=paper_cost(5e-3)),
+    )
+
+
+def ur5_line() -> Scenario:
+    """UR5 (6 joints) moves its tool flange along a 0.36 m line, position only (redundant by 3).
+
+    From q0 = [0, −π/2, π/2, −π/2, −π/2, 0] the flange origin moves by (0, 0.3, −0.2) m in 3 s
+    with a trapezoidal speed (0.5 s acceleration phase); its orientation is free. The joint-range
+    term (41) pulls toward q0 (the mid-range of the UR5's ±π joints is its stretched, singular
+    configuration). k = 2, 1 kHz, Table 1's horizons; acceleration and jerk bounds are the
+    assumed 15 rad/s² and 5000 rad/s³ of :mod:`predik.robots.models`.
+    """
+    robot = PinocchioRobot.from_model("ur5")
+    q0 = as_float_array("home", robot_home("ur5"), (robot.n_joints,))
+    p0 = robot.position(q0)
+    line = Line(p0, p0 + np.asarray(UR5_LINE_DISPLACEMENT))
+    task = PositionTask(robot, CartesianReference(line, Trapezoidal(UR5_LINE_DURATION, 0.5)))
+    task.check_workspace()
+    cost = JointRangeAvailability(reference=q0) + InputEffort(5e-3)
+    return Scenario(
+        name="ur5-line",
+        description="UR5, straight line of 0.36 m in 3 s, position only (3 redundant joints)",
+        robot=robot,
+        task=task,
+        bounds=robot.bounds,
+        q0=q0,
+        predictive=PredictiveConfig(order=2, grid=TimeGrid.table1(1e-3), cost=cost),
+    )
+
+
+def robot_home(name: str) -> FloatArray:
+    """The nominal configuration of a named model [rad]."""
+    return np.asarray(model_info(name).home, dtype=float)
+
+
+# --- TOML: robot type "urdf" and task type "pose" -------------------------------------------
+
+_URDF_KEYS = ("model", "urdf", "end_effector", "locked_joints", "acceleration", "jerk", "base_dir")
+
+
+def _urdf_robot(table: dict[str, Any]) -> tuple[Robot, JointBounds | None]:
+    """``[robot] type = "urdf"``: ``model = "panda"`` or ``urdf = "path.urdf"``, and options."""
+    where = "[robot] (type 'urdf')"
+    check_keys(table, _URDF_KEYS, where)
+    if ("model" in table) == ("urdf" in table):
+        raise ScenarioError(f"{where} needs exactly one of the keys 'model' and 'urdf'")
+    locked = table.get("locked_joints")
+    if locked is not None and not isinstance(locked, list | dict):
+        raise ScenarioError(
+            f"locked_joints in {where} must be a list of names or a table name = position, "
+            f"got {locked!r}"
+        )
+    if "model" in table:
+        robot = PinocchioRobot.from_model(
+            str(table["model"]),
+            table.get("end_effector"),
+            locked,
+            table.get("acceleration"),
+            table.get("jerk"),
+        )
+    else:
+        if "end_effector" not in table:
+            raise ScenarioError(f"{where} with 'urdf' needs the key 'end_effector'")
+        path = FilePath(str(table["urdf"]))
+        if not path.is_absolute() and "base_dir" in table:
+            path = FilePath(str(table["base_dir"])) / path
+        robot = PinocchioRobot(
+            path,
+            str(table["end_effector"]),
+            locked or (),
+            table.get("acceleration"),
+            table.get("jerk"),
+        )
+    return robot, robot.bounds
+
+
+_POSE_KEYS = ("axes", "rotation_axes", "orientation", "rpy", "orientation_end", "rpy_end")
+
+
+def _rotation(table: dict[str, Any], matrix_key: str, rpy_key: str) -> FloatArray | None:
+    """A rotation given as a 3×3 matrix or as roll-pitch-yaw angles [rad] (R = Rz Ry Rx)."""
+    if matrix_key in table and rpy_key in table:
+        raise ScenarioError(f"[task] gives both {matrix_key!r} and {rpy_key!r}")
+    if matrix_key in table:
+        return as_float_array(matrix_key, table[matrix_key], (3, 3))
+    if rpy_key in table:
+        rpy = as_float_array(rpy_key, table[rpy_key], (3,))
+        return np.asarray(pin.rpy.rpyToMatrix(rpy), dtype=float)
+    return None
+
+
+def _pose_task(table: dict[str, Any], robot: Robot) -> Task:
+    """``[task] type = "pose"``: a 3-D path with a timing law and a fixed or slerped orientation.
+
+    Keys: the path and timing keys of a position task, ``orientation`` (3×3) or ``rpy`` [rad]
+    (required), optionally ``orientation_end`` or ``rpy_end`` (slerp with the same timing law),
+    ``axes`` and ``rotation_axes``.
+    """
+    where = "[task] (type 'pose')"
+    check_keys(table, (*path_keys(table), *_POSE_KEYS), where)
+    if not isinstance(robot, PinocchioRobot):
+        raise ScenarioError(f"{where} needs a robot of type 'urdf', got {robot!r}")
+    timing = build_timing(table, where)
+    reference = CartesianReference(build_path(table, where), timing)
+    start = _rotation(table, "orientation", "rpy")
+    if start is None:
+        raise ScenarioError(f"{where} needs the key 'orientation' (3×3 matrix) or 'rpy' [rad]")
+    end = _rotation(table, "orientation_end", "rpy_end")
+    orientation: OrientationReference = (
+        FixedOrientation(start) if end is None else SlerpOrientation(start, end, timing)
+    )
+    return _PoseTaskWithStart(
+        robot, reference, orientation, table.get("axes"), table.get("rotation_axes")
+    )
+
+
+class _PoseTaskWithStart(PoseTask):
+    """A pose task that can find its initial configuration (for TOML files without ``q``)."""
+
+    robot: PinocchioRobot
+
+    def initial_configuration(self, bounds: JointBounds) -> FloatArray:
+        """Inverse kinematics of the start pose from the middle of the joint range.
+
+        Raises:
+            WorkspaceError: If the start pose is not reached; the message names the pose.
+        """
+        p0 = self.position.evaluate(0.0)[0]
+        R0 = self.orientation.evaluate(0.0)[0]
+        return self.robot.inverse_kinematics(p0, R0, bounds.mid_range)
+
+
+# --- the pink baseline --------------------------------------------------------------------
+
+
+def _pink(scenario: Scenario, order: int) -> Controller:
+    """The pink baseline, always at velocity level (k = 1; ``order`` does not apply)."""
+    if not isinstance(scenario.robot, PinocchioRobot):
+        raise InvalidInputError(
+            f"the pink baseline needs a URDF robot, scenario {scenario.name!r} has "
+            f"{scenario.robot!r}"
+        )
+    return PinkController(
+        scenario.robot, scenario.task, scenario.bounds, scenario.sample_time, posture=scenario.q0
+    )
+
+
+register_robot_type("urdf", _urdf_robot)
+register_task_type("pose", _pose_task)
+register_controller("pink", _pink)
+register_scenario(
+    "panda-circle",
+    "Franka Panda (7 joints): circle r = 0.15 m in a vertical plane, orientation fixed, k = 2",
+    panda_circle,
+)
+register_scenario(
+    "ur5-line",
+    "UR5 (6 joints): straight line of 0.36 m, position only (redundant by 3), k = 2",
+    ur5_line,
+)
