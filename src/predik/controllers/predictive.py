@@ -135,6 +135,7 @@ class PredictiveController(Controller):
         # T + b_i (the next cycle's linearisation point).
         ends = grid.control_ends
         self._L1c, self._F1c = model.at(ends, 1)  # (c, k), (c, c); k = 1: 0 and I
+        self._free_velocity = bool(self._L1c.any())  # False for k = 1
         self._L0c, self._F0c = model.at(ends, 0)
         self._L0s, self._F0s = model.at(ends + self.sample_time, 0)
         self._decay = np.exp(-self.config.clik_gain * ends)[:, None]  # (c, 1)
@@ -235,15 +236,17 @@ class PredictiveController(Controller):
         J = task.jacobian(self._q_lin)  # (c, m, n)
         A_eq = self.problem.A[: c * m].reshape(c, m, c, n)
         np.multiply(J[:, :, None, :], self._F1c[:, None, :, None], out=A_eq)
-        free_velocity = self._L1c @ state.T  # (c, n)
         sigma = t - self._delay  # task clock
         error = task.error(state[:, 0], sigma)  # (m,)
         # Along the horizon the task clock is predicted to run at the last applied rate.
         self._feedforward[:] = task.desired_velocity(sigma + self._scaling * ends)
         reference = self._feedforward + self.config.clik_gain * self._decay * error
-        b_eq = (reference - np.einsum("iaj,ij->ia", J, free_velocity)).ravel()
+        b_eq = self.problem.upper[: c * m]
+        if self._free_velocity:  # k = 1: L_1c = 0, no free response of the velocity
+            free_velocity = self._L1c @ state.T  # (c, n)
+            reference -= np.matmul(J, free_velocity[:, :, None])[..., 0]  # J_i (L_1c ξ0)_i
+        b_eq[:] = reference.ravel()
         self.problem.lower[: c * m] = b_eq
-        self.problem.upper[: c * m] = b_eq
 
     def solve(self, problem: QuadraticProgram | None = None) -> tuple[QPSolution, Level]:
         """Solve the cycle's QP with the fallbacks of DESIGN.md §3.
@@ -341,10 +344,13 @@ class PredictiveController(Controller):
             nv = self.problem.n_variables
             self.plan[:] = solution.x[:nv].reshape(self._c, self._n)
             scaling = float(np.clip(solution.x[nv], 0.0, 1.0)) if solution.x.size > nv else 1.0
-            # Re-linearise at the positions the new plan predicts at b_i.
-            self._q_lin[:] = self._L0c @ state.T + self._F0c @ self.plan
+            if solves <= self.config.relinearize:
+                # Re-linearise at the positions the new plan predicts at b_i.
+                self._q_lin[:] = self._L0c @ state.T + self._F0c @ self.plan
         # The solver meets the box to its tolerance (1e-6); the applied command meets it exactly.
-        command = np.clip(self.plan[0], self.problem.lb[: self._n], self.problem.ub[: self._n])
+        command = np.minimum(
+            np.maximum(self.plan[0], self.problem.lb[: self._n]), self.problem.ub[: self._n]
+        )
         # The next cycle linearises at the positions this plan predicts at T + b_i.
         self._q_lin[:] = self._L0s @ state.T + self._F0s @ self.plan
         self._z[self._n * self.order :] = command
