@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from .. import __version__
+from .compare import compare
 from .run import run, scenarios
 
 
@@ -16,3 +17,4 @@ def main() -> None:
 
 main.add_command(run)
 main.add_command(scenarios)
+main.add_command(compare)

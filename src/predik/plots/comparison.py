@@ -1,0 +1,141 @@
+"""The paper's comparison figures: joint profiles of two or more runs, and their task errors.
+
+Figures 2-4 of the paper draw the local QP dashed magenta and the predictive controller solid
+blue, one panel per joint; :data:`RUN_STYLES` keeps those colours and adds the pseudo-inverse.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.lines import Line2D
+
+from ..exceptions import InvalidInputError
+from ..limits.bounds import DERIVATIVE_NAMES, UNITS, JointBounds
+from ..simulation.log import RunLog
+from ..simulation.metrics import joint_profiles
+from ..tasks.task import Task
+
+RUN_STYLES: dict[str, dict[str, Any]] = {
+    "predictive": {"color": "tab:blue", "linestyle": "-", "linewidth": 1.4},
+    "local-qp": {"color": "m", "linestyle": "--", "linewidth": 1.2},
+    "pinv": {"color": "tab:green", "linestyle": ":", "linewidth": 1.3},
+}
+_DARKER: dict[str, str] = {"predictive": "navy", "local-qp": "darkmagenta", "pinv": "darkgreen"}
+_DEFAULT_STYLE: dict[str, Any] = {"color": "0.3", "linestyle": "-.", "linewidth": 1.0}
+
+Run = tuple[str, str, RunLog]
+"""``(label, controller kind, log)`` of one run to draw."""
+
+
+def _style(kind: str) -> dict[str, Any]:
+    return RUN_STYLES.get(kind, _DEFAULT_STYLE)
+
+
+def profile_comparison_figure(
+    runs: Sequence[Run],
+    bounds: JointBounds,
+    derivative: int,
+    title: str = "",
+) -> tuple[Any, Any]:
+    """q^(d) of every joint for several runs, one panel per joint, the bounds drawn.
+
+    Derivatives a run does not have as a state or input are backward finite differences
+    (:func:`~predik.simulation.metrics.joint_profiles`), as in the metrics.
+
+    Args:
+        runs: ``(label, kind, log)`` per run; ``kind`` picks the line style.
+        bounds: Joint bounds; the bounds on q^(d) are drawn as grey dash-dotted lines and the
+            band beyond them is shaded.
+        derivative: d, 0 (positions) to 3 (jerks).
+        title: Figure title.
+
+    Returns:
+        ``(fig, axes)`` with ``axes`` of shape ``(n,)``.
+    """
+    if not runs:
+        raise InvalidInputError("runs must contain at least one run, got none")
+    if not 0 <= derivative <= 3:
+        raise InvalidInputError(f"derivative must be in 0..3, got {derivative!r}")
+    n = bounds.n_joints
+    lo, hi = bounds.of(derivative)
+    unit = UNITS[derivative]
+    symbol = ("q", "q̇", "q̈", "q⃛")[derivative]
+    fig, axes = plt.subplots(n, 1, figsize=(9, 1.9 * n + 1.0), sharex=True, squeeze=False)
+    axes = axes[:, 0]
+    peaks = np.zeros(n)
+    for label, kind, log in runs:
+        values = joint_profiles(log)[derivative]
+        times = log.time[: values.shape[0]]
+        peaks = np.maximum(peaks, np.nanmax(np.abs(values), axis=0))
+        for i, ax in enumerate(axes):
+            ax.plot(times, values[:, i], label=label, **_style(kind))
+    for i, ax in enumerate(axes):
+        finite = [b for b in (lo[i], hi[i]) if np.isfinite(b)]
+        for bound in finite:
+            ax.axhline(bound, color="0.35", linestyle="-.", linewidth=1.0)
+        span = max([peaks[i], *np.abs(finite)]) if finite else peaks[i]
+        margin = 0.12 * span if span > 0 else 1.0
+        bottom = min(lo[i] if np.isfinite(lo[i]) else -peaks[i], -peaks[i]) - margin
+        top = max(hi[i] if np.isfinite(hi[i]) else peaks[i], peaks[i]) + margin
+        ax.set_ylim(bottom, top)
+        for bound, edge in ((lo[i], bottom), (hi[i], top)):
+            if np.isfinite(bound):
+                ax.axhspan(min(bound, edge), max(bound, edge), color="0.85", alpha=0.6, lw=0)
+        ax.set_ylabel(f"{symbol}{i + 1} [{unit}]")
+        ax.grid(alpha=0.3)
+    axes[-1].set_xlabel("time [s]")
+    handles, labels = axes[0].get_legend_handles_labels()
+    bound_line = Line2D([], [], color="0.35", linestyle="-.", linewidth=1.0)
+    axes[0].legend(
+        [*handles, bound_line],
+        [*labels, f"{DERIVATIVE_NAMES[derivative]} bound"],
+        loc="lower left",
+        bbox_to_anchor=(0.0, 1.02),
+        ncol=len(labels) + 1,
+        frameon=False,
+        fontsize=9,
+    )
+    if title:
+        fig.suptitle(title, fontsize=11)
+    fig.tight_layout()
+    return fig, axes
+
+
+def task_error_comparison_figure(
+    runs: Sequence[Run], task: Task, title: str = ""
+) -> tuple[Any, Any]:
+    """End-effector position error [m] over time for every run, log scale.
+
+    Args:
+        runs: ``(label, kind, log)`` per run; the order ``k`` of the log picks a shade.
+        task: The task tracked (its error norms are evaluated from the logged positions).
+        title: Figure title.
+
+    Returns:
+        ``(fig, ax)``.
+    """
+    if not runs:
+        raise InvalidInputError("runs must contain at least one run, got none")
+    fig, ax = plt.subplots(figsize=(9, 3.8))
+    floor = 1e-12
+    for label, kind, log in runs:
+        error, _ = task.error_norms(log.positions, log.task_time)
+        style = dict(_style(kind))
+        if log.order >= 2:  # same colour family as k = 1, darker
+            style["color"] = _DARKER.get(kind, style["color"])
+        ax.semilogy(log.time, np.maximum(error, floor), label=label, **style)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("task error ‖x_d − f(q)‖ [m]")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=9, ncol=2, loc="best")
+    if title:
+        ax.set_title(title, fontsize=11)
+    fig.tight_layout()
+    return fig, ax
