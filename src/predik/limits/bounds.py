@@ -98,7 +98,9 @@ class JointBounds:
     def mid_range(self) -> FloatArray:
         """Middle of the position range q̄ (0 for a joint unbounded on either side)."""
         lo, hi = self.position_min, self.position_max
-        mid = np.where(np.isfinite(lo) & np.isfinite(hi), 0.5 * (lo + hi), 0.0)
+        finite = np.isfinite(lo) & np.isfinite(hi)
+        mid = np.zeros_like(lo)
+        mid[finite] = 0.5 * (lo[finite] + hi[finite])
         return readonly(mid)
 
     def check_state(self, xi: ArrayLike, order: int, tolerance: float = 1e-9) -> None:

@@ -1,0 +1,144 @@
+"""The TOML loader, its errors, and the command line (run, scenarios)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from predik.cli.main import main
+from predik.exceptions import ScenarioError
+from predik.scenarios import load_scenario
+
+EXAMPLE = Path(__file__).parents[1] / "examples" / "scenarios" / "planar4_fast_circle.toml"
+
+MINIMAL = """
+[robot]
+link_lengths = [1.0, 1.0, 1.0]
+[task]
+path = "line"
+start = [2.0, 0.5]
+end = [1.5, 1.0]
+duration = 1.0
+"""
+
+
+def write(tmp_path: Path, text: str, name: str = "s.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def test_example_file_loads_with_every_key() -> None:
+    scenario = load_scenario(EXAMPLE)
+    assert scenario.name == "planar4-fast-circle"
+    assert scenario.order == 2
+    assert scenario.bounds.velocity_max.tolist() == [4.0] * 4
+    assert scenario.predictive.grid.n_prediction == 40
+    # The default initial configuration lies on the start point (0.5, 2.0).
+    start = scenario.robot.position(scenario.q0)
+    np.testing.assert_allclose(start, [0.5, 2.0], atol=1e-10)
+
+
+def test_minimal_file_defaults(tmp_path: Path) -> None:
+    scenario = load_scenario(write(tmp_path, MINIMAL))
+    assert scenario.name == "s"
+    assert np.isinf(scenario.bounds.velocity_max).all()
+    assert scenario.task.duration == 1.0
+    np.testing.assert_allclose(scenario.robot.position(scenario.q0), [2.0, 0.5], atol=1e-10)
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        ("bogus = 1\n", r"unknown key 'bogus' in the scenario file"),
+        ("[controller]\nordr = 2\n", r"unknown key 'ordr' in \[controller\]"),
+        ("[bounds]\nvelocty = 2\n", r"unknown key 'velocty' in \[bounds\]"),
+        ("[initial]\nq0 = [0, 0, 0]\n", r"unknown key 'q0' in \[initial\]"),
+    ],
+)
+def test_unknown_keys_are_named(tmp_path: Path, extra: str, message: str) -> None:
+    text = extra + MINIMAL if not extra.startswith("[") else MINIMAL + extra
+    with pytest.raises(ScenarioError, match=message):
+        load_scenario(write(tmp_path, text))
+
+
+def test_unknown_task_key_is_named(tmp_path: Path) -> None:
+    text = MINIMAL.replace('path = "line"', 'path = "line"\nradius = 2.0')
+    with pytest.raises(ScenarioError, match=r"unknown key 'radius' in \[task\]"):
+        load_scenario(write(tmp_path, text))
+
+
+def test_missing_sections_and_files(tmp_path: Path) -> None:
+    with pytest.raises(ScenarioError, match=r"needs a \[robot\] table"):
+        load_scenario(write(tmp_path, '[task]\npath = "line"\n'))
+    with pytest.raises(ScenarioError, match="does not exist"):
+        load_scenario(tmp_path / "absent.toml")
+    with pytest.raises(ScenarioError, match="unknown scenario 'no-such'"):
+        load_scenario("no-such")
+    with pytest.raises(ScenarioError, match="cannot read scenario file"):
+        load_scenario(write(tmp_path, "[robot\n"))
+
+
+def test_inconsistent_values_are_reported(tmp_path: Path) -> None:
+    bad_bounds = MINIMAL + "[bounds]\nposition_min = [1, 0, 0]\nposition_max = [0, 1, 1]\n"
+    with pytest.raises(ScenarioError, match=r"position_min\[0\] = 1.0 exceeds"):
+        load_scenario(write(tmp_path, bad_bounds))
+    far = MINIMAL.replace("end = [1.5, 1.0]", "end = [5.0, 1.0]")
+    with pytest.raises(ScenarioError, match="leaves the workspace"):
+        load_scenario(write(tmp_path, far))
+
+
+def test_cli_scenarios_lists_builtin() -> None:
+    result = CliRunner().invoke(main, ["scenarios"])
+    assert result.exit_code == 0
+    assert "paper-planar4" in result.output
+
+
+def test_cli_unknown_scenario_fails_cleanly() -> None:
+    result = CliRunner().invoke(main, ["run", "no-such-scenario"])
+    assert result.exit_code == 1
+    assert "unknown scenario 'no-such-scenario'" in result.output
+
+
+def test_cli_run_writes_json_plots_and_log(tmp_path: Path) -> None:
+    scenario = write(tmp_path, MINIMAL + "[controller]\norder = 1\n")
+    out = tmp_path / "out"
+    result = CliRunner().invoke(
+        main,
+        [
+            "run",
+            str(scenario),
+            "--duration",
+            "0.2",
+            "--json",
+            str(out / "m.json"),
+            "--plots",
+            str(out / "plots"),
+            "--log",
+            str(out / "log.npz"),
+        ],
+    )
+    assert result.exit_code == 0, result.output
+    metrics = json.loads((out / "m.json").read_text())
+    assert metrics["cycles"] == 200
+    assert metrics["order"] == 1
+    for key in (
+        "task_error_max",
+        "violation",
+        "peak",
+        "control_rms",
+        "fallback_cycles",
+        "cycle_time_s",
+        "qp",
+    ):
+        assert key in metrics
+    assert metrics["qp"] == {"variables": 30, "equalities": 20, "inequalities": 0}
+    for name in ("positions", "velocities", "accelerations", "task_error"):
+        assert (out / "plots" / f"{name}.png").stat().st_size > 10_000
+    with np.load(out / "log.npz") as log:
+        assert log["command"].shape == (200, 3)
+        assert np.isfinite(log["command"]).all()
