@@ -10,6 +10,7 @@ from __future__ import annotations
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
+from importlib import import_module
 from typing import Any, Literal
 
 import numpy as np
@@ -209,6 +210,7 @@ class DaqpSolver(QPSolver):
 
 
 _SOLVERS: dict[str, type[QPSolver]] = {"daqp": DaqpSolver}
+_OPTIONAL = ("qpoases", "osqp", "proxqp")  # in predik.qp.backends, imported on demand
 
 
 def register_solver(name: str, factory: type[QPSolver]) -> None:
@@ -222,7 +224,9 @@ def available_solvers() -> tuple[str, ...]:
 
 
 def make_solver(name: str = "daqp", settings: dict[str, Any] | None = None) -> QPSolver:
-    """Instantiate a backend by name."""
+    """Instantiate a backend by name (the optional backends register on first use)."""
+    if name not in _SOLVERS and name in _OPTIONAL:
+        import_module(".backends", __package__)
     if name not in _SOLVERS:
         raise InvalidInputError(
             f"unknown QP solver {name!r}; available: {', '.join(available_solvers())}"
