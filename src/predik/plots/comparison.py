@@ -24,7 +24,7 @@ from ..tasks.task import Task
 
 RUN_STYLES: dict[str, dict[str, Any]] = {
     "predictive": {"color": "tab:blue", "linestyle": "-", "linewidth": 1.4},
-    "local-qp": {"color": "m", "linestyle": "--", "linewidth": 1.2},
+    "local-qp": {"color": "magenta", "linestyle": "--", "linewidth": 1.2},
     "pinv": {"color": "tab:green", "linestyle": ":", "linewidth": 1.3},
 }
 _DARKER: dict[str, str] = {"predictive": "navy", "local-qp": "darkmagenta", "pinv": "darkgreen"}
