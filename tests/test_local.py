@@ -175,3 +175,18 @@ def test_acceleration_level_closed_loop(scenario):
     # Every sample outside the position bounds follows a fallback within the last 50 cycles.
     recent = np.convolve(fallback, np.ones(50), mode="full")[: q.shape[0]] > 0
     assert not (outside & ~recent).any()
+
+
+def test_scenario_options_reach_the_controller(scenario):
+    from dataclasses import replace
+
+    from predik.exceptions import ScenarioError
+
+    custom = replace(scenario, options={"local-qp": {"rate_limit": True, "clik_gain": 50.0}})
+    controller = custom.make_controller("local-qp", 1)
+    assert controller.config.rate_limit
+    assert controller.config.clik_gain == 50.0
+    assert controller.qp_size() == {"variables": 4, "equalities": 2, "inequalities": 8}
+    bad = replace(scenario, options={"local-qp": {"bogus": 1}})
+    with pytest.raises(ScenarioError, match="unknown option 'bogus' for controller 'local-qp'"):
+        bad.make_controller("local-qp", 1)
