@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import sys
 from dataclasses import dataclass
+from math import pi
 from pathlib import Path
 
 from ..exceptions import InvalidInputError
@@ -59,7 +60,7 @@ MODELS: dict[str, ModelInfo] = {
         locked_joints=("panda_finger_joint1", "panda_finger_joint2"),
         acceleration=(15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0),
         jerk=(7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0),
-        home=(0.0, -0.785398163397, 0.0, -2.35619449019, 0.0, 1.57079632679, 0.785398163397),
+        home=(0.0, -pi / 4, 0.0, -3 * pi / 4, 0.0, pi / 2, pi / 4),
         source="Franka Emika Panda datasheet",
     ),
     "ur5": ModelInfo(
@@ -67,7 +68,7 @@ MODELS: dict[str, ModelInfo] = {
         end_effector="tool0",
         acceleration=(15.0,) * 6,
         jerk=(5000.0,) * 6,
-        home=(0.0, -1.57079632679, 1.57079632679, -1.57079632679, -1.57079632679, 0.0),
+        home=(0.0, -pi / 2, pi / 2, -pi / 2, -pi / 2, 0.0),
         source="assumed (Universal Robots publish no joint acceleration limits)",
     ),
 }

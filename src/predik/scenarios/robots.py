@@ -19,7 +19,7 @@ import pinocchio as pin
 from ..controllers.base import Controller
 from ..controllers.pink_ik import PinkController
 from ..controllers.predictive import PredictiveConfig
-from ..costs.terms import InputEffort, JointRangeAvailability, paper_cost
+from ..costs.terms import InputEffort, JointRangeAvailability
 from ..exceptions import InvalidInputError, ScenarioError
 from ..limits.bounds import JointBounds
 from ..robots.base import Robot
@@ -57,8 +57,10 @@ def panda_circle() -> Scenario:
     (at p0 ≈ (0.307, 0, 0.487) m, pointing down) and draws a circle of radius 0.15 m in the
     vertical plane x = p0_x in front of the robot (the y-z plane), centre 0.15 m below p0, once
     in 4 s with a trapezoidal speed (0.5 s acceleration phase, peak 0.27 m/s), keeping its
-    orientation. k = 2, 1 kHz, Table 1's horizons, the paper's cost (38)+(41), the datasheet's
-    acceleration and jerk limits, position and velocity limits from the URDF.
+    orientation. k = 2, 1 kHz, Table 1's horizons, the datasheet's acceleration and jerk
+    limits, position and velocity limits from the URDF. The cost is (38)+(41) with q̄ = q0 (the
+    posture pink's PostureTask keeps too): with the mid-range q̄ the self-motion toward it drives
+    the joints up to 2.1 rad/s, close to the Panda's 2.175 rad/s limit.
     """
     robot = PinocchioRobot.from_model("panda")
     q0 = as_float_array("home", robot_home("panda"), (robot.n_joints,))
@@ -76,7 +78,11 @@ def panda_circle() -> Scenario:
         task=task,
         bounds=robot.bounds,
         q0=q0,
-        predictive=PredictiveConfig(order=2, grid=TimeGrid.table1(1e-3), cost=paper_cost(5e-3)),
+        predictive=PredictiveConfig(
+            order=2,
+            grid=TimeGrid.table1(1e-3),
+            cost=JointRangeAvailability(reference=q0) + InputEffort(5e-3),
+        ),
     )
 
 
