@@ -76,7 +76,7 @@ class PredictiveConfig:
     solver_settings: dict[str, Any] = field(default_factory=dict)
     task_scaling: bool = True
     scaling_weights: ScalingWeights = field(default_factory=ScalingWeights)
-    task_penalty: float = 1e6
+    task_penalty: float = 1e4  # 1e6 gave cond(H) ~ 3e12: DAQP then called feasible QPs infeasible
     start_tolerance: float = 1e-3
 
     def __post_init__(self) -> None:
@@ -254,7 +254,8 @@ class PredictiveController(Controller):
         Order: the nominal QP (bounds after the control horizon soft); with task scaling, the
         scaled QP (:attr:`Level.SCALED`), then the scaled QP with every state bound soft
         (:attr:`Level.SOFT_STATE`); without it, the nominal QP with every state bound soft; then
-        the task as a penalty (:attr:`Level.TASK_RELAXED`).
+        the task as a penalty (:attr:`Level.TASK_RELAXED`); last, every state bound soft and no
+        task term (also :attr:`Level.TASK_RELAXED`), which leads a state outside its bounds back.
 
         Returns:
             The accepted solution and its level. For the scaled levels ``x`` holds
@@ -282,6 +283,16 @@ class PredictiveController(Controller):
         attempts.append(
             (self._task_penalised(problem), self._fallback_solver, Level.TASK_RELAXED)
         )
+        # Last: every state bound soft, no task term (back inside the bounds). Once the state
+        # is outside a bound (after a SOFT_STATE cycle) any hard state row is infeasible:
+        # without this the arm brakes to rest outside the bound and every later cycle FAULTs.
+        attempts.append(
+            (
+                self._task_penalised(problem, self._all_soft[problem.n_eq :], 0.0),
+                self._fallback_solver,
+                Level.TASK_RELAXED,
+            )
+        )
         iterations, solve_time = solution.iterations, solution.solve_time
         for candidate, solver, level in attempts:
             solution = solver.solve(candidate)
@@ -292,13 +303,16 @@ class PredictiveController(Controller):
                 return solution, level
         return solution, Level.FAULT
 
-    def _task_penalised(self, problem: QuadraticProgram) -> QuadraticProgram:
+    def _task_penalised(
+        self, problem: QuadraticProgram, soft: np.ndarray | None = None, rho: float | None = None
+    ) -> QuadraticProgram:
         """The task equality as a penalty ρ‖A_eq u - b_eq‖²; the bound rows as in ``problem``.
 
-        The bounds inside the control horizon stay hard: a deformed path is better than a
-        command that leaves the joint bounds at the next samples.
+        The bounds inside the control horizon stay hard (unless ``soft`` marks them): a
+        deformed path is better than a command that leaves the joint bounds at the next
+        samples. ``rho`` defaults to ``config.task_penalty``.
         """
-        rho = self.config.task_penalty
+        rho = self.config.task_penalty if rho is None else rho
         A_eq, b_eq, n_eq = problem.A_eq, problem.b_eq, problem.n_eq
         H = problem.H + 2.0 * rho * A_eq.T @ A_eq
         g = problem.g - 2.0 * rho * A_eq.T @ b_eq
@@ -311,7 +325,7 @@ class PredictiveController(Controller):
             problem.lb,
             problem.ub,
             0,
-            problem.soft[n_eq:],
+            problem.soft[n_eq:] if soft is None else soft,
         )
 
     def step(self, xi: ArrayLike, t: float) -> StepResult:
