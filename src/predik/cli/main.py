@@ -5,6 +5,7 @@ from __future__ import annotations
 import click
 
 from .. import __version__
+from .bench import bench
 from .compare import compare
 from .run import run, scenarios
 
@@ -18,3 +19,4 @@ def main() -> None:
 main.add_command(run)
 main.add_command(scenarios)
 main.add_command(compare)
+main.add_command(bench)

@@ -79,7 +79,7 @@ class OsqpSolver(QPSolver):
             self._solver.update(
                 q=qp.g, l=lower, u=upper, Px=self._upper_csc(qp.H).data, Ax=A.T.ravel()
             )
-        result = self._solver.solve()
+        result = self._solver.solve(raise_error=False)
         elapsed = time.perf_counter() - start
         status_value = result.info.status_val
         statuses = self._osqp.SolverStatus

@@ -1,0 +1,1 @@
+"""Timing benchmarks of predik: ``python -m benchmarks`` or ``predik bench``."""

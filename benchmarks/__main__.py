@@ -1,0 +1,21 @@
+"""``python -m benchmarks [--quick | --full] [--json PATH]``."""
+
+from __future__ import annotations
+
+import argparse
+
+from .runner import run
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(prog="python -m benchmarks", description=__doc__)
+    group = parser.add_mutually_exclusive_group()
+    group.add_argument("--quick", action="store_true", help="short run (about 30 s)")
+    group.add_argument("--full", action="store_true", help="long run, full scaling sweep")
+    parser.add_argument("--json", default="bench.json", help="where to write the results")
+    args = parser.parse_args()
+    run(args.json, "quick" if args.quick else "full" if args.full else "default")
+
+
+if __name__ == "__main__":
+    main()

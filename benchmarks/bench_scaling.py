@@ -1,0 +1,128 @@
+"""Cycle time against joints, prediction and control instants, for k = 1, 2, 3."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from predik.controllers.predictive import PredictiveController
+from predik.costs.terms import paper_cost
+from predik.limits.bounds import JointBounds
+from predik.robots.initial import closest_configuration
+from predik.robots.planar import PlanarArm
+from predik.simulation.plant import IntegratorPlant
+from predik.tasks.paths import Circle
+from predik.tasks.reference import CartesianReference
+from predik.tasks.task import PositionTask
+from predik.tasks.timing import Trapezoidal
+from predik.timegrid import TimeGrid
+
+T = 1e-3
+HORIZON = 0.705  # [s], Table 1's prediction horizon
+
+
+def arm_case(n: int, order: int, n_control: int, n_prediction: int):
+    """An n-link planar arm of total reach 4 m drawing the paper's circle scaled to its reach."""
+    robot = PlanarArm(np.full(n, 4.0 / n))
+    half = np.pi / 2
+    lower = np.full(n, -half)
+    upper = np.full(n, half)
+    lower[0], upper[0] = 0.0, np.pi
+    limits = {"velocity": 4.0, "acceleration": 100.0}
+    if order == 3:
+        limits["jerk"] = 1e4
+    bounds = JointBounds.symmetric(lower, upper, **limits)
+    reference = CartesianReference(Circle([0.0, 2.0], 1.0), Trapezoidal(3.0, 0.5))
+    q0 = closest_configuration(robot, [1.0, 2.0], bounds)
+    grid = TimeGrid.geometric(T, n_control, n_prediction, HORIZON)
+    task = PositionTask(robot, reference)
+    return task, bounds, q0, grid
+
+
+def time_case(n: int, order: int, n_control: int, n_prediction: int, cycles: int) -> dict:
+    task, bounds, q0, grid = arm_case(n, order, n_control, n_prediction)
+    from predik.controllers.predictive import PredictiveConfig
+
+    config = PredictiveConfig(order=order, grid=grid, cost=paper_cost(5e-3))
+    ctrl = PredictiveController(task, bounds, config)
+    plant = IntegratorPlant(order, n, T)
+    state = np.zeros((n, order))
+    state[:, 0] = q0
+    xi = state.ravel()
+    ctrl.reset(xi)
+    total, solve = np.empty(cycles), np.empty(cycles)
+    for i in range(cycles):
+        start = time.perf_counter()
+        result = ctrl.step(xi, i * T)
+        total[i] = time.perf_counter() - start
+        solve[i] = result.solve_time
+        xi = plant.advance(xi, result.command)
+    size = ctrl.qp_size()
+    return {
+        "joints": n,
+        "order": order,
+        "control": n_control,
+        "prediction": n_prediction,
+        "variables": size["variables"],
+        "rows": size["equalities"] + size["inequalities"],
+        "cycle_median_s": float(np.median(total[1:])),
+        "cycle_p99_s": float(np.percentile(total[1:], 99)),
+        "solve_median_s": float(np.median(solve[1:])),
+        "build_median_s": float(np.median(total[1:] - solve[1:])),
+    }
+
+
+def sweep(cycles: int, full: bool) -> list[dict]:
+    joints = (4, 7, 12, 20)
+    predictions = (10, 20, 40, 80, 160) if full else (10, 40, 160)
+    controls = (5, 10, 20, 40) if full else (5, 10, 40)
+    rows = []
+    for order in (1, 2, 3):
+        for n in joints:
+            rows.append(time_case(n, order, 10, 40, cycles))
+        for p in predictions:
+            rows.append(time_case(4, order, 10, p, cycles))
+        for c in controls:
+            rows.append(time_case(4, order, c, max(40, c), cycles))
+    return rows
+
+
+def plot(rows: list[dict], path: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(13, 4), sharey=True)
+    for ax, key, fixed, label in (
+        (axes[0], "joints", {"control": 10, "prediction": 40}, "joints n (c = 10, p = 40)"),
+        (
+            axes[1],
+            "prediction",
+            {"joints": 4, "control": 10},
+            "prediction instants p (n = 4, c = 10)",
+        ),
+        (axes[2], "control", {"joints": 4}, "control instants c (n = 4, p = max(40, c))"),
+    ):
+        for order in (1, 2, 3):
+            sel = [
+                r
+                for r in rows
+                if r["order"] == order
+                and all(r[f] == v for f, v in fixed.items())
+                and (key != "control" or r["prediction"] == max(40, r["control"]))
+            ]
+            sel = sorted({r[key]: r for r in sel}.values(), key=lambda r: r[key])
+            x = [r[key] for r in sel]
+            ax.plot(x, [1e6 * r["cycle_median_s"] for r in sel], "o-", label=f"k = {order} cycle")
+            ax.plot(x, [1e6 * r["solve_median_s"] for r in sel], "x--", label=f"k = {order} solve")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        ax.set_xlabel(label)
+        ax.grid(True, which="both", alpha=0.3)
+    axes[0].set_ylabel("median time [µs]")
+    axes[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
