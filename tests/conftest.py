@@ -61,6 +61,7 @@ def expm_prediction(
     starts = np.concatenate(([0.0], ends[:-1]))
     L = np.zeros((n * p, n * k))
     F = np.zeros((n * p, n * c))
+    full_steps = [integral_expm_b(A, B, hi - lo) for lo, hi in zip(starts, ends, strict=True)]
     for j, tau in enumerate(taus):
         L[j * n : (j + 1) * n] = C @ Ad @ expm(A * tau)
         for i in range(c):
@@ -74,7 +75,7 @@ def expm_prediction(
                     gamma = np.linalg.matrix_power(A, d - 1) @ expm(A * (tau - lo)) @ B
             elif tau > hi:
                 # First case: e^{A(τ-b_i)} ∫_0^{Δ_i} e^{Aγ}dγ B, times A^d.
-                gamma = Ad @ expm(A * (tau - hi)) @ integral_expm_b(A, B, hi - lo)
+                gamma = Ad @ expm(A * (tau - hi)) @ full_steps[i]
             else:
                 continue
             F[j * n : (j + 1) * n, i * n : (i + 1) * n] = C @ gamma
