@@ -190,7 +190,7 @@ class PredictiveController(Controller):
     def reset(self, xi0: ArrayLike, t0: float = 0.0) -> None:
         """Validate ξ0 and linearise the first cycle at q0 (DESIGN.md §3)."""
         state = as_initial_state(xi0, self.bounds, self.order).reshape(self._n, self.order)
-        check_initial_error(self.task, state[:, 0], self.config.start_tolerance)
+        check_initial_error(self.task, state[:, 0], self.config.start_tolerance, t0)
         self._q_lin[:] = state[:, 0]
         self._z[:] = 0.0
         self.plan[:] = 0.0

@@ -141,16 +141,19 @@ class PositionTask(Task):
             )
 
 
-def check_initial_error(task: Task, q0: ArrayLike, tolerance: float = 1e-3) -> None:
-    """Raise if the task's start is not met by the initial configuration ``q0``.
+def check_initial_error(
+    task: Task, q0: ArrayLike, tolerance: float = 1e-3, t0: float = 0.0
+) -> None:
+    """Raise if the task's reference at ``t0`` is not met by the initial configuration ``q0``.
 
     Args:
         task: The task.
         q0: Initial joint positions, shape ``(n,)``.
         tolerance: Largest accepted error norm (metres and radians alike).
+        t0: Time of the initial state [s].
     """
     q = as_float_array("q0", q0, (None,))
-    error = task.error(q, 0.0)
+    error = task.error(q, t0)
     norm = float(np.linalg.norm(error))
     if norm > tolerance:
         raise WorkspaceError(
