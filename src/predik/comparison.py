@@ -26,7 +26,7 @@ import numpy as np
 
 from .exceptions import InvalidInputError
 from .scenarios.loader import load_scenario
-from .scenarios.scenario import Scenario
+from .scenarios.scenario import Scenario, peer_baselines
 from .simulation.loop import RunResult, simulate
 
 RunSpec = tuple[str, int]
@@ -106,7 +106,7 @@ def saturated_cycles(result: RunResult, scenario: Scenario, tolerance: float = 1
 
 def run_comparison(
     scenario: Scenario | str,
-    runs: Sequence[RunSpec] = DEFAULT_RUNS,
+    runs: Sequence[RunSpec] | None = None,
     *,
     duration: float | None = None,
     progress: ComparisonProgress | None = None,
@@ -115,7 +115,8 @@ def run_comparison(
 
     Args:
         scenario: A :class:`Scenario`, a built-in name or the path of a TOML file.
-        runs: ``(controller kind, order)`` pairs; default :data:`DEFAULT_RUNS`.
+        runs: ``(controller kind, order)`` pairs; default :data:`DEFAULT_RUNS` plus the peer
+            baselines that apply to the scenario (pink on URDF robots, when installed).
         duration: Simulated time [s]; default the task's duration.
         progress: Called as ``progress(label, done, total)`` during each run.
 
@@ -124,6 +125,8 @@ def run_comparison(
         InvalidInputError: Unknown controller kind, unsupported order, empty ``runs``.
     """
     spec = load_scenario(scenario) if isinstance(scenario, str | Path) else scenario
+    if runs is None:
+        runs = DEFAULT_RUNS + peer_baselines(spec)
     if not runs:
         raise InvalidInputError("runs must name at least one (controller, order) pair, got none")
     done: list[ComparisonRun] = []
@@ -316,7 +319,7 @@ def write_comparison(comparison: Comparison, out: str | Path) -> list[Path]:
 def compare(
     scenario: Scenario | str,
     out: str | Path,
-    runs: Sequence[RunSpec] = DEFAULT_RUNS,
+    runs: Sequence[RunSpec] | None = None,
     *,
     duration: float | None = None,
     progress: ComparisonProgress | None = None,
@@ -326,7 +329,8 @@ def compare(
     Args:
         scenario: A :class:`Scenario`, a built-in name or the path of a TOML file.
         out: Output folder (created).
-        runs: ``(controller kind, order)`` pairs; default :data:`DEFAULT_RUNS`.
+        runs: ``(controller kind, order)`` pairs; default :data:`DEFAULT_RUNS` plus the peer
+            baselines that apply to the scenario (pink on URDF robots, when installed).
         duration: Simulated time [s]; default the task's duration.
         progress: Called as ``progress(label, done, total)`` during each run.
 

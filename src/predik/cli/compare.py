@@ -9,6 +9,7 @@ from rich.progress import BarColumn, Progress, TaskID, TextColumn, TimeElapsedCo
 
 from ..comparison import DEFAULT_RUNS, paper_claims, run_comparison, write_comparison
 from ..exceptions import PredikError
+from ..scenarios.scenario import peer_baselines
 from .common import console, metrics_table, open_scenario, stdout_console
 
 
@@ -23,13 +24,16 @@ from .common import console, metrics_table, open_scenario, stdout_console
 )
 @click.option("--duration", type=float, default=None, help="Simulated time [s] (default: task).")
 def compare(scenario: str, out_dir: str, duration: float | None) -> None:
-    """Run predictive and local QP at k = 1 and 2 and the pseudo-inverse on SCENARIO.
+    """Run predictive and local QP at k = 1 and 2, the pseudo-inverse (and pink) on SCENARIO.
+
+    pink (``pip install "predik[robots]"``) joins on URDF robots.
 
     SCENARIO is a built-in name or a TOML file. Writes metrics.json, metrics.md and the figures
     fig1_arm.png, fig2_velocities_k1.png, fig3_velocities_k2.png, fig4_accelerations_k2.png and
     task_error.png into the --out folder.
     """
     spec = open_scenario(scenario)
+    runs = DEFAULT_RUNS + peer_baselines(spec)
     with Progress(
         TextColumn("[bold]{task.description:<22}"),
         BarColumn(),
@@ -40,14 +44,14 @@ def compare(scenario: str, out_dir: str, duration: float | None) -> None:
     ) as progress:
         tasks: dict[str, TaskID] = {
             f"{kind} k={order}": progress.add_task(f"{kind} k={order}", total=None)
-            for kind, order in DEFAULT_RUNS
+            for kind, order in runs
         }
 
         def update(label: str, done: int, total: int) -> None:
             progress.update(tasks[label], completed=done, total=total)
 
         try:
-            comparison = run_comparison(spec, duration=duration, progress=update)
+            comparison = run_comparison(spec, runs, duration=duration, progress=update)
         except PredikError as error:
             raise click.ClickException(str(error)) from error
     stdout_console().print(metrics_table(comparison.metrics, title=f"{spec.name}: compare"))

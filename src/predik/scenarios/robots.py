@@ -42,7 +42,7 @@ from .loader import (
     register_robot_type,
     register_task_type,
 )
-from .scenario import Scenario, register_controller
+from .scenario import Scenario, register_controller, register_peer_baseline
 
 PANDA_CIRCLE_RADIUS = 0.15  # [m]
 PANDA_CIRCLE_DURATION = 4.0  # [s]
@@ -233,6 +233,7 @@ def _pink(scenario: Scenario, order: int) -> Controller:
 register_robot_type("urdf", _urdf_robot)
 register_task_type("pose", _pose_task)
 register_controller("pink", _pink)
+register_peer_baseline("pink", 1, lambda scenario: isinstance(scenario.robot, PinocchioRobot))
 register_scenario(
     "panda-circle",
     "Franka Panda (7 joints): circle r = 0.15 m in a vertical plane, orientation fixed, k = 2",

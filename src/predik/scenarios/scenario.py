@@ -18,11 +18,28 @@ from ..validation import FloatArray, as_float_array, as_order
 
 ControllerFactory = Callable[["Scenario", int], Controller]
 _CONTROLLERS: dict[str, ControllerFactory] = {}
+_PEERS: dict[str, tuple[int, Callable[[Scenario], bool]]] = {}
 
 
 def register_controller(name: str, factory: ControllerFactory) -> None:
     """Make a controller kind available to :meth:`Scenario.make_controller` and the CLI."""
     _CONTROLLERS[name] = factory
+
+
+def register_peer_baseline(name: str, order: int, applies: Callable[[Scenario], bool]) -> None:
+    """Add a registered controller kind to ``predik compare`` for the scenarios it applies to.
+
+    Args:
+        name: A kind registered with :func:`register_controller` (e.g. ``"pink"``).
+        order: The order k it runs at.
+        applies: Predicate on the scenario (e.g. "the robot is a URDF robot").
+    """
+    _PEERS[name] = (order, applies)
+
+
+def peer_baselines(scenario: Scenario) -> tuple[tuple[str, int], ...]:
+    """``(kind, order)`` of the peer baselines that apply to ``scenario``."""
+    return tuple((name, order) for name, (order, applies) in _PEERS.items() if applies(scenario))
 
 
 def controller_kinds() -> tuple[str, ...]:
