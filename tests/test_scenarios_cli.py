@@ -142,3 +142,12 @@ def test_cli_run_writes_json_plots_and_log(tmp_path: Path) -> None:
     with np.load(out / "log.npz") as log:
         assert log["command"].shape == (200, 3)
         assert np.isfinite(log["command"]).all()
+
+
+def test_doubling_grid_preset() -> None:
+    from predik import TimeGrid
+
+    grid = TimeGrid.doubling(2e-3)
+    np.testing.assert_allclose(grid.control_ends, 2e-3 * 2.0 ** np.arange(10))
+    np.testing.assert_allclose(grid.prediction_times, TimeGrid.table1(2e-3).prediction_times)
+    np.testing.assert_allclose(grid.control_durations[1:], grid.control_ends[:-1])

@@ -134,6 +134,19 @@ class TimeGrid:
         return cls(T, multiples[:10] * T, multiples * T, tail)
 
     @classmethod
+    def doubling(cls, sample_time: float = 1e-3, tail: Tail = "zero") -> TimeGrid:
+        """Table 1's prediction instants with 10 input steps that double in length.
+
+        Steps start at 0, T, 2T, 4T, …, 256T and end at T, 2T, …, 512T: the control horizon
+        covers most of the 0.705 s prediction horizon, so the plan can brake before a far bound
+        instead of coasting into it with the zero tail (the k = 2 infeasibility of DESIGN.md
+        §3). Same QP size as Table 1.
+        """
+        T = as_positive_float("sample_time", sample_time)
+        ends = 2.0 ** np.arange(10) * T  # T, 2T, 4T, …, 512T
+        return cls(T, ends, cls.table1(T).prediction_times, tail)
+
+    @classmethod
     def uniform(
         cls,
         sample_time: float,

@@ -270,8 +270,12 @@ _GRID_KEYS = (
 def _build_grid(value: Any, sample_time: float, tail: Any) -> TimeGrid:
     if value is None or value == "table1":
         return TimeGrid.table1(sample_time, tail)
+    if value == "doubling":
+        return TimeGrid.doubling(sample_time, tail)
     if not isinstance(value, dict):
-        raise ScenarioError(f"[controller] grid must be 'table1' or a table, got {value!r}")
+        raise ScenarioError(
+            f"[controller] grid must be 'table1', 'doubling' or a table, got {value!r}"
+        )
     check_keys(value, _GRID_KEYS, "[controller.grid]")
     if "prediction_times" in value:
         if "step_starts" in value:

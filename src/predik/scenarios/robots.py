@@ -57,10 +57,14 @@ def panda_circle() -> Scenario:
     (at p0 ≈ (0.307, 0, 0.487) m, pointing down) and draws a circle of radius 0.15 m in the
     vertical plane x = p0_x in front of the robot (the y-z plane), centre 0.15 m below p0, once
     in 4 s with a trapezoidal speed (0.5 s acceleration phase, peak 0.27 m/s), keeping its
-    orientation. k = 2, 1 kHz, Table 1's horizons, the datasheet's acceleration and jerk
-    limits, position and velocity limits from the URDF. The cost is (38)+(41) with q̄ = q0 (the
-    posture pink's PostureTask keeps too): with the mid-range q̄ the self-motion toward it drives
-    the joints up to 2.1 rad/s, close to the Panda's 2.175 rad/s limit.
+    orientation. k = 2, 1 kHz, Table 1's prediction instants with input steps doubling in
+    length (:meth:`TimeGrid.doubling`: with Table 1's 30 ms control horizon, the coast after it
+    runs joint 4 into its limit and 611 of 4000 cycles relax the far bounds, with peaks of
+    11.5 rad/s²; with the doubling steps none does, peak 1.9 rad/s²), the datasheet's
+    acceleration and jerk limits, position and velocity limits from the URDF. The cost is
+    (38)+(41) with q̄ = q0 (the posture pink's PostureTask keeps too): with the mid-range q̄ the
+    self-motion toward it drives the joints up to 2.1 rad/s, close to the Panda's 2.175 rad/s
+    limit.
     """
     robot = PinocchioRobot.from_model("panda")
     q0 = as_float_array("home", robot_home("panda"), (robot.n_joints,))
@@ -80,7 +84,7 @@ def panda_circle() -> Scenario:
         q0=q0,
         predictive=PredictiveConfig(
             order=2,
-            grid=TimeGrid.table1(1e-3),
+            grid=TimeGrid.doubling(1e-3),
             cost=JointRangeAvailability(reference=q0) + InputEffort(5e-3),
         ),
     )
