@@ -240,6 +240,15 @@ def _position_task(table: Table, robot: Robot) -> Task:
     return PositionTask(robot, reference, table.get("axes"))
 
 
+_PASSED_THROUGH = (  # [controller] keys that are PredictiveConfig fields of the same name
+    "clik_gain",
+    "relinearize",
+    "rate_limit",
+    "soft_beyond_control_horizon",
+    "solver",
+    "solver_settings",
+    "start_tolerance",
+)
 _CONTROLLER_KEYS = (
     "order",
     "sample_time",
@@ -248,13 +257,7 @@ _CONTROLLER_KEYS = (
     "cost",
     "input_weight",
     "range_weight",
-    "clik_gain",
-    "relinearize",
-    "rate_limit",
-    "soft_beyond_control_horizon",
-    "solver",
-    "solver_settings",
-    "start_tolerance",
+    *_PASSED_THROUGH,
 )
 _GRID_KEYS = (
     "step_starts",
@@ -319,19 +322,7 @@ def _build_controller(table: Table, n: int) -> PredictiveConfig:
             table.get("range_weight"),
         ),
     )
-    simple = {
-        key: table[key]
-        for key in (
-            "clik_gain",
-            "relinearize",
-            "rate_limit",
-            "soft_beyond_control_horizon",
-            "solver",
-            "solver_settings",
-            "start_tolerance",
-        )
-        if key in table
-    }
+    simple = {key: table[key] for key in _PASSED_THROUGH if key in table}
     try:
         return replace(config, **simple)
     except TypeError as error:

@@ -27,12 +27,12 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..exceptions import InvalidInputError, WorkspaceError
+from ..exceptions import InvalidInputError
 from ..robots.base import Robot
 from ..validation import FloatArray
 from .orientation import FixedOrientation, OrientationReference, so3_log
 from .reference import CartesianReference
-from .task import Task, parse_axes
+from .task import Task, check_reference_reachable, parse_axes
 
 
 @runtime_checkable
@@ -155,12 +155,4 @@ class PoseTask(Task):
 
     def check_workspace(self, samples: int = 2001) -> None:
         """Raise :class:`WorkspaceError` at the first sampled position out of reach."""
-        times = np.linspace(0.0, self.duration, samples)
-        points = self.position.evaluate(times)[0]
-        inside = np.asarray(self.robot.workspace_contains(points), dtype=bool)
-        if not inside.all():
-            i = int(np.argmin(inside))
-            raise WorkspaceError(
-                f"the reference leaves the workspace of {self.robot!r}: at t = {times[i]:.4g} s "
-                f"it asks for the point {np.round(points[i], 6).tolist()}"
-            )
+        check_reference_reachable(self.robot, self.position, samples)

@@ -130,15 +130,28 @@ class PositionTask(Task):
 
     def check_workspace(self, samples: int = 2001) -> None:
         """Raise :class:`WorkspaceError` at the first sampled reference point out of reach."""
-        times = np.linspace(0.0, self.duration, samples)
-        points = self.reference.evaluate(times)[0]
-        inside = np.asarray(self.robot.workspace_contains(points), dtype=bool)
-        if not inside.all():
-            i = int(np.argmin(inside))
-            raise WorkspaceError(
-                f"the reference leaves the workspace of {self.robot!r}: at t = {times[i]:.4g} s "
-                f"it asks for the point {np.round(points[i], 6).tolist()}"
-            )
+        check_reference_reachable(self.robot, self.reference, samples)
+
+
+def check_reference_reachable(
+    robot: Robot, reference: CartesianReference, samples: int = 2001
+) -> None:
+    """Raise :class:`WorkspaceError` at the first of ``samples`` reference points out of reach.
+
+    Args:
+        robot: Kinematics (its ``workspace_contains`` is a necessary condition).
+        reference: The position reference.
+        samples: Evenly spaced instants over the duration.
+    """
+    times = np.linspace(0.0, reference.duration, samples)
+    points = reference.evaluate(times)[0]
+    inside = np.asarray(robot.workspace_contains(points), dtype=bool)
+    if not inside.all():
+        i = int(np.argmin(inside))
+        raise WorkspaceError(
+            f"the reference leaves the workspace of {robot!r}: at t = {times[i]:.4g} s "
+            f"it asks for the point {np.round(points[i], 6).tolist()}"
+        )
 
 
 def check_initial_error(
