@@ -264,7 +264,7 @@ class PredictiveController(Controller):
         """
         problem = self.problem if problem is None else problem
         solution = self._solver.solve(problem)
-        if solution.found:
+        if solution.found and _meets_equalities(problem, solution.x):
             return solution, Level.SOFT_TAIL if solution.status == "soft" else Level.NOMINAL
         attempts: list[tuple[QuadraticProgram, QPSolver, Level]] = []
         if self.config.task_scaling:
@@ -299,7 +299,7 @@ class PredictiveController(Controller):
             iterations += solution.iterations
             solve_time += solution.solve_time
             solution.iterations, solution.solve_time = iterations, solve_time
-            if solution.found:
+            if solution.found and _meets_equalities(candidate, solution.x):
                 return solution, level
         return solution, Level.FAULT
 
@@ -413,3 +413,18 @@ class PredictiveController(Controller):
     def predicted(self, derivative: int = 0) -> FloatArray:
         """Predicted q^(d) of the last accepted plan from the last state, shape ``(p, n)``."""
         return self.model.predict(self._z[: self._n * self.order], self.plan.ravel(), derivative)
+
+
+def _meets_equalities(problem: QuadraticProgram, x: FloatArray | None) -> bool:
+    """True if x meets the equality rows (the task (33)) to 1e-6 relative to their scale.
+
+    DAQP reports an equality row whose left-hand side is zero (a singular Jacobian row, e.g. an
+    arm stretched straight) as met whatever its right-hand side; without this check the cycle
+    passed as NOMINAL with the task silently dropped.
+    """
+    n_eq = problem.n_eq
+    if x is None or n_eq == 0:
+        return x is not None
+    rhs = problem.upper[:n_eq]
+    residual = problem.A[:n_eq] @ x[: problem.n_variables] - rhs
+    return bool(np.abs(residual).max() <= 1e-6 * (1.0 + np.abs(rhs).max()))
