@@ -52,6 +52,7 @@ class StepResult:
         solve_time: Time spent in the solver(s) [s].
         time_scaling: Mean progress rate along the task over the sample (1 nominal, < 1 when
             slowed): the task clock advances by ``time_scaling * T``.
+        extra: Controller-specific diagnostics (name to number).
     """
 
     command: FloatArray

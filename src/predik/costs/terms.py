@@ -158,5 +158,9 @@ class MinimumEffort(Cost):
 
 
 def paper_cost(input_weight: float = 5e-3) -> Cost:
-    """The cost of the paper's Section 4: (38) with e of (41), W = I, q̄ = mid-range, λ."""
+    """The cost of the paper's Section 4: (38) with e of (41), W = I, q̄ = mid-range.
+
+    Args:
+        input_weight: λ of (38) (Table 1: 5·10⁻³).
+    """
     return JointRangeAvailability() + InputEffort(input_weight)

@@ -235,7 +235,7 @@ def make_solver(name: str = "daqp", settings: dict[str, Any] | None = None) -> Q
 
 
 def solve_qp(problem: QuadraticProgram, solver: str | QPSolver = "daqp") -> FloatArray:
-    """Solve a QP once and return x, raising on failure.
+    """Solve a QP once with ``solver`` (a name or a backend instance) and return x.
 
     Raises:
         InfeasibleProblemError: The hard constraints admit no solution (carries the problem).
