@@ -58,6 +58,11 @@ def simulate(
     Returns:
         The log and metrics. A ``KeyboardInterrupt`` ends the run early: the cycles run so far
         are kept, ``interrupted`` is set, and the exception is not re-raised.
+
+    Raises:
+        WorkspaceError: The task's reference leaves the robot's workspace, or ξ0 misses the
+            task's start.
+        InvalidInputError: ξ0 has the wrong shape, NaN, or lies outside the bounds.
     """
     T = controller.sample_time
     total_time = (
@@ -67,6 +72,7 @@ def simulate(
     if cycles < 1:
         raise InvalidInputError(f"duration {total_time!r} s is shorter than one sample ({T} s)")
     n, k = controller.n_joints, controller.order
+    controller.task.check_workspace()
     plant = IntegratorPlant(k, n, T)
     log = RunLog.allocate(cycles, n, k, T)
     state = np.asarray(xi0, dtype=float).copy()
