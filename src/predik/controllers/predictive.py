@@ -237,16 +237,17 @@ class PredictiveController(Controller):
         A_eq = self.problem.A[: c * m].reshape(c, m, c, n)
         np.multiply(J[:, :, None, :], self._F1c[:, None, :, None], out=A_eq)
         sigma = t - self._delay  # task clock
-        error = task.error(state[:, 0], sigma)  # (m,)
         # Along the horizon the task clock is predicted to run at the last applied rate.
-        self._feedforward[:] = task.desired_velocity(sigma + self._scaling * ends)
-        reference = self._feedforward + self.config.clik_gain * self._decay * error
-        b_eq = self.problem.upper[: c * m]
+        # One reference evaluation at [σ, σ + s b_i]: the error (m,) and ẋ_d (c, m).
+        error, feedforward = task.cycle_terms(state[:, 0], sigma, self._scaling * ends)
+        self._feedforward[:] = feedforward
+        b_eq = self.problem.upper[: c * m].reshape(c, m)  # view: written in place
+        np.multiply(self.config.clik_gain * self._decay, error, out=b_eq)  # K e0 e^{-K b_i}
+        b_eq += feedforward
         if self._free_velocity:  # k = 1: L_1c = 0, no free response of the velocity
             free_velocity = self._L1c @ state.T  # (c, n)
-            reference -= np.matmul(J, free_velocity[:, :, None])[..., 0]  # J_i (L_1c ξ0)_i
-        b_eq[:] = reference.ravel()
-        self.problem.lower[: c * m] = b_eq
+            b_eq -= np.matmul(J, free_velocity[:, :, None])[..., 0]  # J_i (L_1c ξ0)_i
+        self.problem.lower[: c * m] = self.problem.upper[: c * m]
 
     def solve(self, problem: QuadraticProgram | None = None) -> tuple[QPSolution, Level]:
         """Solve the cycle's QP with the fallbacks of DESIGN.md §3.

@@ -39,6 +39,8 @@ class PlanarArm:
             )
         self.link_lengths = readonly(lengths)
         self.n_joints = int(lengths.size)
+        # Suffix sums as one product: (trig @ S)_i = Σ_{j >= i} l_j trig_j, S[j, i] = l_j [j >= i].
+        self._suffix = readonly(np.tril(np.ones((self.n_joints, self.n_joints))) * lengths[:, None])
 
     def __repr__(self) -> str:
         return f"PlanarArm(link_lengths={self.link_lengths.tolist()})"
@@ -53,8 +55,10 @@ class PlanarArm:
     def position(self, q: FloatArray) -> FloatArray:
         """End-effector position, shape ``(..., 2)``."""
         phi = self._angles(np.asarray(q, dtype=float))
-        lengths = self.link_lengths
-        return np.stack(((lengths * np.cos(phi)).sum(-1), (lengths * np.sin(phi)).sum(-1)), axis=-1)
+        trig = np.empty((*phi.shape[:-1], 2, self.n_joints))
+        np.cos(phi, out=trig[..., 0, :])
+        np.sin(phi, out=trig[..., 1, :])
+        return trig @ self.link_lengths
 
     def joint_positions(self, q: FloatArray) -> FloatArray:
         """Positions of the base, every joint and the end effector, shape ``(..., n + 1, 2)``."""
@@ -66,11 +70,12 @@ class PlanarArm:
     def position_jacobian(self, q: FloatArray) -> FloatArray:
         """Jacobian ∂f/∂q, shape ``(..., 2, n)``."""
         phi = self._angles(np.asarray(q, dtype=float))
-        lengths = self.link_lengths
-        # Reverse cumulative sums over the links j >= i.
-        dx = -np.flip(np.cumsum(np.flip(lengths * np.sin(phi), -1), axis=-1), -1)
-        dy = np.flip(np.cumsum(np.flip(lengths * np.cos(phi), -1), axis=-1), -1)
-        return np.stack((dx, dy), axis=-2)
+        # Reverse cumulative sums over the links j >= i, as one product with the suffix matrix.
+        trig = np.empty((*phi.shape[:-1], 2, self.n_joints))
+        np.sin(phi, out=trig[..., 0, :])
+        np.negative(trig[..., 0, :], out=trig[..., 0, :])
+        np.cos(phi, out=trig[..., 1, :])
+        return trig @ self._suffix
 
     def position_bias_acceleration(self, q: FloatArray, qd: FloatArray) -> FloatArray:
         r"""J̇ q̇ = -Σ_j l_j \dot\varphi_j^2 [cos φ_j, sin φ_j], shape ``(..., 2)``."""

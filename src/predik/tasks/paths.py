@@ -24,6 +24,14 @@ class Path(ABC):
     def evaluate(self, s: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``p(s)``, ``p'(s)``, ``p''(s)``, each of shape ``(*s.shape, dim)``."""
 
+    def point_and_tangent(self, s: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``p(s)`` and ``p'(s)`` only, shape ``(*s.shape, dim)`` (the per-cycle hot path).
+
+        ``s`` must be a float array; no validation. The default calls :meth:`evaluate`.
+        """
+        p, dp, _ = self.evaluate(s)
+        return p, dp
+
     @property
     @abstractmethod
     def length(self) -> float:
@@ -80,6 +88,10 @@ class Circle(Path):
                 raise InvalidInputError("a 3-D circle needs basis (two vectors spanning its plane)")
             basis = np.eye(2)
         self.basis = readonly(_orthonormal_basis("basis", basis, self.dim))
+        # [cos θ, sin θ] @ these give r·radial and dp/ds = r·2πn·tangent in one product each.
+        e1, e2 = self.basis
+        self._radial = readonly(self.radius * self.basis)  # (2, dim)
+        self._tangent = readonly(self.radius * 2.0 * np.pi * self.turns * np.stack((e2, -e1)))
 
     def __repr__(self) -> str:
         return (
@@ -102,6 +114,14 @@ class Circle(Path):
         tangent = -sin * e1 + cos * e2
         r = self.radius
         return self.center + r * radial, r * rate * tangent, -r * rate**2 * radial
+
+    def point_and_tangent(self, s: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``p(s)`` and ``p'(s)`` with one cos/sin pair and two small products."""
+        theta = self.start_angle + (2.0 * np.pi * self.turns) * s
+        trig = np.empty((*np.shape(theta), 2))
+        np.cos(theta, out=trig[..., 0])
+        np.sin(theta, out=trig[..., 1])
+        return trig @ self._radial + self.center, trig @ self._tangent
 
 
 class Line(Path):
@@ -134,6 +154,12 @@ class Line(Path):
         s = np.asarray(s, dtype=float)[..., None]
         ones = np.ones_like(s)
         return self.start + s * self._delta, ones * self._delta, 0.0 * ones * self._delta
+
+    def point_and_tangent(self, s: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``p(s)`` and the constant ``p'(s) = b - a``."""
+        column = np.asarray(s, dtype=float)[..., None]
+        tangent = np.broadcast_to(self._delta, (*column.shape[:-1], self.dim))
+        return self.start + column * self._delta, tangent
 
 
 class Waypoints(Path):

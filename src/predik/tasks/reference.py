@@ -51,6 +51,16 @@ class CartesianReference:
         sd, sdd = sd[..., None], sdd[..., None]
         return p, dp * sd, ddp * sd**2 + dp * sdd
 
+    def position_and_velocity(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``x_d`` [m] and ``ẋ_d`` [m/s] at times ``t`` without validation (per-cycle hot path).
+
+        ``t`` must be a finite float array; each result has shape ``(*t.shape, dim)`` and equals
+        the first two results of :meth:`evaluate` up to rounding.
+        """
+        s, sd = self.timing.progress_and_rate(t)
+        p, dp = self.path.point_and_tangent(s)
+        return p, dp * sd[..., None]
+
     def sample(self, count: int = 2001) -> FloatArray:
         """Points at ``count`` evenly spaced times over the duration, shape ``(count, dim)``."""
         return self.evaluate(np.linspace(0.0, self.duration, count))[0]

@@ -7,6 +7,7 @@ the current configuration (for the CLIK feedback of DESIGN.md §3), the feed-for
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 
 import numpy as np
@@ -55,6 +56,29 @@ class Task(ABC):
     def bias_acceleration(self, q: FloatArray, qd: FloatArray) -> FloatArray:
         """J̇(q, q̇) q̇, shape ``(..., m)``."""
 
+    def cycle_terms(
+        self, q0: FloatArray, sigma: float, offsets: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """What one predictive cycle needs from the reference, in one call.
+
+        Args:
+            q0: Measured joint positions, shape ``(n,)``.
+            sigma: Task clock σ [s] of the cycle.
+            offsets: Times after σ of the control instants [s], shape ``(c,)``.
+
+        Returns:
+            The error ``x_d(σ) ⊖ f(q0)``, shape ``(m,)``, and the feed-forward velocities
+            ``ẋ_d(σ + offsets)`` of (33), shape ``(c, m)``.
+
+        Raises:
+            InvalidInputError: If σ is NaN or infinite.
+
+        The default calls :meth:`error` and :meth:`desired_velocity`; tasks override it to
+        evaluate their reference once at the c + 1 instants.
+        """
+        check_clock(sigma)
+        return self.error(q0, sigma), self.desired_velocity(sigma + offsets)
+
     def check_workspace(self) -> None:  # noqa: B027 - optional hook
         """Raise :class:`~predik.exceptions.WorkspaceError` if the reference leaves reach.
 
@@ -67,6 +91,22 @@ class Task(ABC):
         pos = np.linalg.norm(e[..., list(self.position_rows)], axis=-1)
         rot = np.linalg.norm(e[..., list(self.orientation_rows)], axis=-1)
         return pos, rot
+
+
+def check_clock(sigma: float) -> None:
+    """Raise the message of ``as_float_array("t", σ)`` if the scalar time σ is not finite."""
+    if not math.isfinite(sigma):
+        if math.isnan(sigma):
+            raise InvalidInputError("t contains NaN at index ()")
+        raise InvalidInputError("t must be finite, got inf at index ()")
+
+
+def instants(sigma: float, offsets: FloatArray) -> FloatArray:
+    """``[σ, σ + offsets]``, shape ``(c + 1,)``: the instants of one cycle's reference."""
+    times = np.empty(offsets.shape[0] + 1)
+    times[0] = sigma
+    np.add(sigma, offsets, out=times[1:])
+    return times
 
 
 def parse_axes(axes: str | None, dim: int) -> tuple[int, ...]:
@@ -100,6 +140,7 @@ class PositionTask(Task):
         self.robot = robot
         self.reference = reference
         self._rows = parse_axes(axes, robot.position_dim)
+        self._all_rows = self._rows == tuple(range(robot.position_dim))  # no row selection
         self.dim = len(self._rows)
         self.position_rows = tuple(range(self.dim))
         self.duration = reference.duration
@@ -109,7 +150,8 @@ class PositionTask(Task):
 
     def jacobian(self, q: FloatArray) -> FloatArray:
         """Rows of the position Jacobian, shape ``(..., m, n)``."""
-        return self.robot.position_jacobian(q)[..., self._rows, :]
+        J = self.robot.position_jacobian(q)
+        return J if self._all_rows else J[..., self._rows, :]
 
     def error(self, q: FloatArray, t: ArrayLike) -> FloatArray:
         """``x_d(t) - f(q)`` on the selected axes."""
@@ -119,6 +161,22 @@ class PositionTask(Task):
     def desired_velocity(self, t: ArrayLike) -> FloatArray:
         """ẋ_d(t) on the selected axes."""
         return self.reference.evaluate(t)[1][..., self._rows]
+
+    def cycle_terms(
+        self, q0: FloatArray, sigma: float, offsets: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """Error at σ and ẋ_d at σ + offsets from one evaluation of the reference.
+
+        See :meth:`Task.cycle_terms`; x_d and ẋ_d come from
+        :meth:`~predik.tasks.reference.CartesianReference.position_and_velocity` at the
+        c + 1 instants ``[σ, σ + offsets]``.
+        """
+        check_clock(sigma)
+        p, v = self.reference.position_and_velocity(instants(sigma, offsets))
+        error = p[0] - self.robot.position(q0)
+        if self._all_rows:
+            return error, v[1:]
+        return error[list(self._rows)], v[1:, list(self._rows)]
 
     def desired_acceleration(self, t: ArrayLike) -> FloatArray:
         """ẍ_d(t) on the selected axes."""

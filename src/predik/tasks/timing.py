@@ -1,6 +1,9 @@
 """Timing laws: progress s(t) ∈ [0, 1] along a path and its first two derivatives.
 
 Before ``t = 0`` the progress is 0, after ``duration`` it is 1, with zero derivatives.
+
+``__call__`` validates its input (the public entry point); :meth:`TimingLaw.progress_and_rate`
+is the unvalidated per-cycle path used by the tasks (s and ṡ only, a few ufunc calls).
 """
 
 from __future__ import annotations
@@ -30,6 +33,15 @@ class TimingLaw(ABC):
         s, sd, sdd = self._evaluate(inside)
         moving = (times > 0.0) & (times < self.duration)
         return s, np.where(moving, sd, 0.0), np.where(moving, sdd, 0.0)
+
+    def progress_and_rate(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``s`` and ``ṡ`` [1/s] at times ``t``, without input validation (hot path).
+
+        ``t`` must be a float array (finite); the values equal those of :meth:`__call__`.
+        """
+        inside = np.minimum(np.maximum(t, 0.0), self.duration)
+        s, sd, _ = self._evaluate(inside)
+        return s, np.where((t > 0.0) & (t < self.duration), sd, 0.0)
 
     @abstractmethod
     def _evaluate(self, t: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -68,6 +80,23 @@ class Trapezoidal(TimingLaw):
         sd = np.where(rising, a * t, np.where(falling, a * remaining, v))
         sdd = np.where(rising, a, np.where(falling, -a, 0.0))
         return s, sd, sdd
+
+    def progress_and_rate(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``s`` and ``ṡ`` without validation, from the symmetry ``s(T - t) = 1 - s(t)``.
+
+        With h = min(t, T - t) the time to the nearer end (t clipped to [0, T]):
+        ``ṡ = a·min(h, t_a)`` and ``g(h) = ½a·min(h, t_a)² + v·max(h - t_a, 0)``, so that
+        ``s = g(h)`` on the first half and ``1 - g(h)`` on the second (the same values as
+        :meth:`__call__` up to rounding; ṡ is 0 outside (0, T) by construction).
+        """
+        T, ta, v, a = self.duration, self.acceleration_time, self.peak_rate, self.peak_acceleration
+        inside = np.minimum(np.maximum(t, 0.0), T)
+        remaining = T - inside
+        h = np.minimum(inside, remaining)
+        ramp = np.minimum(h, ta)
+        g = (0.5 * a) * ramp * ramp + v * np.maximum(h - ta, 0.0)
+        s = np.where(inside <= remaining, g, 1.0 - g)
+        return s, a * ramp
 
 
 class Quintic(TimingLaw):
