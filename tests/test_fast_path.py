@@ -15,6 +15,7 @@ import daqp
 import numpy as np
 import pytest
 
+from conftest import planar_fk, trapezoidal_progress
 from predik.controllers.base import Level
 from predik.controllers.predictive import PredictiveController
 from predik.scenarios.builtin import get_builtin
@@ -85,9 +86,19 @@ def solve_reference(qp: tuple[np.ndarray, ...]) -> tuple[np.ndarray, int]:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("order", "cycles"), [(1, 300), (2, 300), (3, 200)])
-def test_optimised_cycle_matches_plain_rebuild(order: int, cycles: int) -> None:
-    scenario = get_builtin("paper-planar4")
+@pytest.mark.parametrize(
+    ("name", "order", "cycles"),
+    [
+        ("paper-planar4", 1, 300),
+        ("paper-planar4", 2, 300),
+        ("paper-planar4", 3, 200),
+        pytest.param("panda-circle", 2, 150, id="panda-circle-2"),
+    ],
+)
+def test_optimised_cycle_matches_plain_rebuild(name: str, order: int, cycles: int) -> None:
+    if name == "panda-circle":
+        pytest.importorskip("pinocchio")
+    scenario = get_builtin(name)
     config = replace(scenario.predictive, order=order, task_scaling=False)
     ctrl = PredictiveController(scenario.task, scenario.bounds, config)
     n, T = scenario.bounds.n_joints, scenario.sample_time
@@ -116,3 +127,168 @@ def test_optimised_cycle_matches_plain_rebuild(order: int, cycles: int) -> None:
     assert compared == cycles
     # 1e-9 relative to the largest input of the run (rad/s, rad/s², rad/s³ for k = 1, 2, 3).
     assert worst <= 1e-9 * scale, (worst, scale)
+
+
+# --- the per-cycle hot paths against independent references --------------------------------
+
+
+def trapezoidal_rate(t: np.ndarray, duration: float, ta: float) -> np.ndarray:
+    """ṡ(t) of the trapezoidal law from its definition (0 outside (0, T))."""
+    v = 1.0 / (duration - ta)
+    rate = np.where(t < ta, v * t / ta, np.where(t > duration - ta, v * (duration - t) / ta, v))
+    return np.where((t > 0.0) & (t < duration), rate, 0.0)
+
+
+@pytest.mark.parametrize(("duration", "ta"), [(3.0, 0.5), (2.0, 1.0), (1.0, 0.1)])
+def test_trapezoidal_progress_and_rate_match_the_definition(duration: float, ta: float) -> None:
+    from predik.tasks.timing import Trapezoidal
+
+    t = np.concatenate(
+        (np.linspace(-0.5, duration + 0.5, 4001), [0.0, ta, duration / 2, duration - ta, duration])
+    )
+    s, sd = Trapezoidal(duration, ta).progress_and_rate(t)
+    np.testing.assert_allclose(s, trapezoidal_progress(t, duration, ta), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(sd, trapezoidal_rate(t, duration, ta), rtol=0, atol=1e-13)
+
+
+def test_quintic_progress_and_rate_match_the_polynomial() -> None:
+    from predik.tasks.timing import Quintic
+
+    T = 2.0
+    t = np.linspace(-0.5, 2.5, 301)
+    x = np.clip(t, 0.0, T) / T
+    s, sd = Quintic(T).progress_and_rate(t)
+    np.testing.assert_allclose(s, 10 * x**3 - 15 * x**4 + 6 * x**5, atol=1e-15)
+    inside = (t > 0) & (t < T)
+    np.testing.assert_allclose(sd, np.where(inside, 30 * x**2 * (1 - x) ** 2 / T, 0.0), atol=1e-14)
+
+
+@pytest.mark.parametrize("axes", [None, "y"])
+@pytest.mark.parametrize("sigma", [-0.004, 0.0, 0.2, 1.5, 2.99, 3.2])
+def test_planar_cycle_terms_match_the_closed_form(axes: str | None, sigma: float) -> None:
+    """Error x_d(σ) - f(q0) and ẋ_d(σ + offsets) of the paper's circle, written out."""
+    from predik.robots.planar import PlanarArm
+    from predik.tasks import CartesianReference, Circle, PositionTask, Trapezoidal
+
+    lengths = np.ones(4)
+    task = PositionTask(
+        PlanarArm(lengths), CartesianReference(Circle([0.0, 2.0], 1.0), Trapezoidal(3.0, 0.5)), axes
+    )
+    rows = [0, 1] if axes is None else [1]
+    q0 = np.array([2.1, -0.4, -1.2, -0.9])
+    offsets = np.array([0.001, 0.002, 0.004, 0.01, 0.03])
+
+    def circle(t: np.ndarray) -> np.ndarray:
+        theta = 2 * np.pi * trapezoidal_progress(np.atleast_1d(t), 3.0, 0.5)
+        return np.column_stack((np.cos(theta), 2.0 + np.sin(theta)))
+
+    error, feedforward = task.cycle_terms(q0, sigma, offsets)
+    assert error.shape == (len(rows),)
+    assert feedforward.shape == (offsets.size, len(rows))
+    np.testing.assert_allclose(error, (circle(sigma)[0] - planar_fk(q0, lengths))[rows], atol=1e-14)
+    times, h = sigma + offsets, 1e-6
+    velocity = (circle(times + h) - circle(times - h)) / (2 * h)  # central differences
+    np.testing.assert_allclose(feedforward, velocity[:, rows], atol=2e-5)
+
+
+def test_cycle_terms_reject_a_clock_that_is_not_finite() -> None:
+    import re
+
+    from predik.exceptions import InvalidInputError
+
+    task = get_builtin("paper-planar4").task
+    q0, offsets = np.zeros(4), np.array([0.001])
+    with pytest.raises(InvalidInputError, match=re.escape("t contains NaN at index ()")):
+        task.cycle_terms(q0, float("nan"), offsets)
+    with pytest.raises(InvalidInputError, match=re.escape("t must be finite, got inf at index ()")):
+        task.cycle_terms(q0, float("inf"), offsets)
+
+
+@pytest.mark.parametrize(
+    ("axes", "rotation_axes", "slerp"), [(None, None, False), (None, None, True), ("xz", "y", True)]
+)
+def test_pose_cycle_terms_match_pinocchio_and_scipy(
+    axes: str | None, rotation_axes: str | None, slerp: bool
+) -> None:
+    """Error [p_d - p; Log(R_d Rᵀ)] from Pinocchio's FK and scipy's rotation vector; ω_d and
+    ṗ_d from central differences of the references written out with scipy."""
+    pin = pytest.importorskip("pinocchio")
+    from scipy.spatial.transform import Rotation
+
+    from predik.robots.pinocchio import PinocchioRobot
+    from predik.tasks import CartesianReference, Circle, Trapezoidal
+    from predik.tasks.orientation import FixedOrientation, SlerpOrientation
+    from predik.tasks.pose import PoseTask
+
+    robot = PinocchioRobot.from_model("panda")
+    q0 = np.array([0.1, -0.7, 0.05, -2.3, 0.02, 1.6, 0.8])
+    data = robot.model.createData()
+    pin.framesForwardKinematics(robot.model, data, q0)
+    placement = data.oMf[robot.frame_id]
+    p0, R0 = np.array(placement.translation), np.array(placement.rotation)
+    R1 = Rotation.from_rotvec([0.3, -0.2, 0.5]).as_matrix() @ R0
+    timing = Trapezoidal(2.0, 0.5)
+    basis = [[0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    circle = Circle(p0 + np.array([0.01, 0.0, -0.1]), 0.1, start_angle=np.pi / 2, basis=basis)
+    orientation = SlerpOrientation(R0, R1, timing) if slerp else FixedOrientation(R1)
+    task = PoseTask(robot, CartesianReference(circle, timing), orientation, axes, rotation_axes)
+    sigma, offsets = 0.7, np.array([0.001, 0.004, 0.05, 0.5, 1.6])
+
+    def rotation_at(t: float) -> np.ndarray:
+        if not slerp:
+            return R1
+        s = float(trapezoidal_progress_of(timing, t))
+        turn = Rotation.from_matrix(R0.T @ R1).as_rotvec()
+        return R0 @ Rotation.from_rotvec(s * turn).as_matrix()
+
+    def position_at(t: float) -> np.ndarray:
+        s = float(trapezoidal_progress_of(timing, t))
+        theta = np.pi / 2 + 2 * np.pi * s
+        e1, e2 = np.array(basis)
+        return circle.center + 0.1 * (np.cos(theta) * e1 + np.sin(theta) * e2)
+
+    linear = [0, 1, 2] if axes is None else [0, 2]
+    angular = [0, 1, 2] if rotation_axes is None else [1]
+    error, feedforward = task.cycle_terms(q0, sigma, offsets)
+    rotvec = Rotation.from_matrix(rotation_at(sigma) @ R0.T).as_rotvec()
+    expected = np.concatenate(((position_at(sigma) - p0)[linear], rotvec[angular]))
+    np.testing.assert_allclose(error, expected, atol=1e-12)
+    h = 1e-6
+    for i, t in enumerate(sigma + offsets):
+        v = (position_at(t + h) - position_at(t - h)) / (2 * h)
+        w = Rotation.from_matrix(rotation_at(t + h) @ rotation_at(t - h).T).as_rotvec() / (2 * h)
+        expected_rate = np.concatenate((v[linear], w[angular]))
+        np.testing.assert_allclose(feedforward[i], expected_rate, atol=1e-6)
+
+
+def trapezoidal_progress_of(timing, t: float) -> float:
+    return float(trapezoidal_progress(np.array([t]), timing.duration, timing.acceleration_time)[0])
+
+
+def test_daqp_constant_row_promise_gives_the_compared_solution(rng) -> None:
+    """With the promise the equality rows still follow their changes; the solutions equal
+    those of a fresh DAQP on each QP to 1e-9."""
+    from predik.qp.problem import QuadraticProgram
+    from predik.qp.solvers import DaqpSolver
+
+    nv = 8
+    B = rng.standard_normal((nv, nv))
+    H = B @ B.T + nv * np.eye(nv)
+    G = rng.standard_normal((12, nv))
+    promised, plain = DaqpSolver(), DaqpSolver()
+    for _ in range(6):
+        A_eq = rng.standard_normal((2, nv))
+        problem = QuadraticProgram.from_matrices(
+            H, rng.standard_normal(nv), A_eq, rng.standard_normal(2), G,
+            -np.ones(12), np.ones(12), -np.ones(nv), np.ones(nv),
+        )  # fmt: skip
+        promised.assume_constant_rows(problem.n_eq)
+        x = promised.solve(problem).x
+        y = DaqpSolver().solve(problem).x
+        z = plain.solve(problem).x
+        assert x is not None
+        assert y is not None
+        assert z is not None
+        np.testing.assert_allclose(x, y, atol=1e-9)
+        np.testing.assert_allclose(z, y, atol=1e-9)
+        np.testing.assert_allclose(problem.A[:2] @ x, problem.b_eq, atol=1e-9)

@@ -264,6 +264,8 @@ class PredictiveController(Controller):
             ``x = None`` and the level is :attr:`Level.FAULT`.
         """
         problem = self.problem if problem is None else problem
+        # H and the bound rows of self.problem are built once: the backend need not compare them.
+        self._solver.assume_constant_rows(problem.n_eq if problem is self.problem else None)
         solution = self._solver.solve(problem)
         if solution.found and _meets_equalities(problem, solution.x):
             return solution, Level.SOFT_TAIL if solution.status == "soft" else Level.NOMINAL

@@ -61,6 +61,14 @@ class QPSolver(ABC):
     def reset(self) -> None:  # noqa: B027 - optional hook, stateless backends need nothing
         """Forget any warm-start state."""
 
+    def assume_constant_rows(self, start: int | None) -> None:  # noqa: B027 - optional hook
+        """Promise that the next call has the previous call's ``H`` and rows ``A[start:]``.
+
+        A backend may then skip comparing them (the predictive controller's Hessian and bound
+        rows are built once). ``None`` withdraws the promise; :meth:`reset` does too. The
+        default ignores the hint.
+        """
+
 
 _DAQP_INF = 1e30
 _DAQP_STATUS: dict[int, Status] = {1: "optimal", 2: "soft", -1: "infeasible"}
@@ -99,11 +107,17 @@ class DaqpSolver(QPSolver):
         self.settings.update(settings or {})
         self._model: Any = None
         self._signature: tuple[Any, ...] | None = None
+        self._constant_from: int | None = None
 
     def reset(self) -> None:
         """Drop the workspace; the next call sets DAQP up from scratch."""
         self._model = None
         self._signature = None
+        self._constant_from = None
+
+    def assume_constant_rows(self, start: int | None) -> None:
+        """Skip the comparison of ``H`` and of ``A[start:]`` with the previous call."""
+        self._constant_from = start
 
     def solve(self, problem: QuadraticProgram) -> QPSolution:
         """Set up (first call, or a new structure) or update, then solve."""
@@ -159,6 +173,14 @@ class DaqpSolver(QPSolver):
 
     def _update(self, problem: QuadraticProgram) -> None:
         """Pass DAQP the new gradient, bounds and (only where A changed) LDP rows."""
+        if self._constant_from is not None:  # H and A[start:] promised unchanged
+            start, nv = self._constant_from, problem.n_variables
+            changed = start > 0 and not np.array_equal(problem.A[:start], self._A[:start])
+            if changed:
+                self._A[:start] = problem.A[:start]
+                np.matmul(self._A[:start], self._Rinv, out=self._M[nv : nv + start])
+            self._send(problem, changed)
+            return
         if not np.array_equal(problem.H, self._H):
             self._H[:] = problem.H
             R = np.linalg.cholesky(self._H).T
@@ -169,6 +191,10 @@ class DaqpSolver(QPSolver):
             changed = True
         else:
             changed = self._refresh_rows(problem)
+        self._send(problem, changed)
+
+    def _send(self, problem: QuadraticProgram, changed: bool) -> None:
+        """Transform the gradient, write the bounds and update DAQP (with M if ``changed``)."""
         np.matmul(problem.g, self._Rinv, out=self._f)
         self._write_bounds(problem)
         if changed:

@@ -12,6 +12,7 @@ and :func:`so3_log` is its inverse on rotation angles in [0, π].
 
 from __future__ import annotations
 
+import math
 from abc import ABC, abstractmethod
 
 import numpy as np
@@ -80,6 +81,24 @@ def so3_log(R: ArrayLike) -> FloatArray:
     return np.where((cos < 0.0)[..., None], w_large, w_direct)
 
 
+def so3_log_one(R: FloatArray) -> FloatArray:
+    """:func:`so3_log` of one rotation matrix ``(3, 3)``, in scalar arithmetic (hot path).
+
+    The same formulas as :func:`so3_log` (its result up to rounding) without the array
+    overhead; rotations by more than π/2 go through :func:`so3_log` itself.
+    """
+    (r00, r01, r02), (r10, r11, r12), (r20, r21, r22) = R.tolist()
+    cos = 0.5 * (r00 + r11 + r22 - 1.0)
+    if cos < 0.0:
+        return so3_log(R)
+    cos = min(cos, 1.0)
+    vx, vy, vz = r21 - r12, r02 - r20, r10 - r01
+    sin = 0.5 * math.sqrt(vx * vx + vy * vy + vz * vz)
+    theta = math.atan2(sin, cos)
+    scale = 0.5 + theta * theta / 12.0 if sin < 1e-8 else 0.5 * theta / sin
+    return np.array((scale * vx, scale * vy, scale * vz))
+
+
 def as_rotation(name: str, value: ArrayLike, tolerance: float = 1e-6) -> FloatArray:
     """Check a rotation matrix (orthonormal, det +1 within ``tolerance``) and return a copy.
 
@@ -114,6 +133,14 @@ class OrientationReference(ABC):
     def evaluate(self, t: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """R_d ``(*t.shape, 3, 3)``, ω_d [rad/s] and ω̇_d [rad/s²] ``(*t.shape, 3)``, world axes."""
 
+    def rotation_and_rate(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """R_d and ω_d only, without validation (per-cycle hot path); may be read-only views.
+
+        ``t`` must be a finite float array. The default calls :meth:`evaluate`.
+        """
+        R, w, _ = self.evaluate(t)
+        return R, w
+
 
 class FixedOrientation(OrientationReference):
     """A constant orientation.
@@ -135,6 +162,11 @@ class FixedOrientation(OrientationReference):
         shape = np.shape(np.asarray(t, dtype=float))
         zero = np.zeros((*shape, 3))
         return np.broadcast_to(self.rotation, (*shape, 3, 3)).copy(), zero, zero.copy()
+
+    def rotation_and_rate(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The constant rotation as a read-only broadcast view, and zero angular velocity."""
+        shape = np.shape(t)
+        return np.broadcast_to(self.rotation, (*shape, 3, 3)), np.zeros((*shape, 3))
 
 
 class SlerpOrientation(OrientationReference):
@@ -174,3 +206,9 @@ class SlerpOrientation(OrientationReference):
         s, sd, sdd = self.timing(t)
         R = self.start @ so3_exp(s[..., None] * self.rotation_vector)
         return R, sd[..., None] * self._axis_world, sdd[..., None] * self._axis_world
+
+    def rotation_and_rate(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """R_d and ω_d from the timing law's unvalidated ``progress_and_rate``."""
+        s, sd = self.timing.progress_and_rate(t)
+        R = self.start @ so3_exp(s[..., None] * self.rotation_vector)
+        return R, sd[..., None] * self._axis_world

@@ -30,9 +30,9 @@ from numpy.typing import ArrayLike
 from ..exceptions import InvalidInputError
 from ..robots.base import Robot
 from ..validation import FloatArray
-from .orientation import FixedOrientation, OrientationReference, so3_log
+from .orientation import FixedOrientation, OrientationReference, so3_log, so3_log_one
 from .reference import CartesianReference
-from .task import Task, check_reference_reachable, parse_axes
+from .task import Task, check_clock, check_reference_reachable, instants, parse_axes
 
 
 @runtime_checkable
@@ -113,6 +113,7 @@ class PoseTask(Task):
             raise InvalidInputError("axes and rotation_axes must not both be empty")
         self._rows = np.array(linear + tuple(3 + i for i in angular), dtype=int)
         self._linear, self._angular = list(linear), list(angular)
+        self._all_rows = self._rows.size == 6  # no row selection: no fancy-index copies
         self.dim = int(self._rows.size)
         self.position_rows = tuple(range(len(linear)))
         self.orientation_rows = tuple(range(len(linear), self.dim))
@@ -126,7 +127,8 @@ class PoseTask(Task):
 
     def jacobian(self, q: FloatArray) -> FloatArray:
         """Selected rows of ``[J_v; J_ω]``, shape ``(..., m, n)``."""
-        return self.robot.frame_jacobian(q)[..., self._rows, :]
+        J = self.robot.frame_jacobian(q)
+        return J if self._all_rows else J[..., self._rows, :]
 
     def error(self, q: FloatArray, t: ArrayLike) -> FloatArray:
         """``[p_d − p; Log(R_d Rᵀ)]`` on the selected rows [m, rad], shape ``(..., m)``."""
@@ -142,6 +144,29 @@ class PoseTask(Task):
         v = self.position.evaluate(t)[1][..., self._linear]
         w = self.orientation.evaluate(t)[1][..., self._angular]
         return np.concatenate((v, w), axis=-1)
+
+    def cycle_terms(
+        self, q0: FloatArray, sigma: float, offsets: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """Error at σ and ``[ṗ_d; ω_d]`` at σ + offsets, one evaluation of each reference.
+
+        See :meth:`~predik.tasks.task.Task.cycle_terms`. One forward kinematics at q0 and one
+        scalar log map give the error; both references are evaluated at ``[σ, σ + offsets]``.
+        """
+        check_clock(sigma)
+        times = instants(sigma, offsets)
+        p_d, v = self.position.position_and_velocity(times)
+        R_d, w = self.orientation.rotation_and_rate(times)
+        p, R = self.robot.frame_pose(q0)
+        full = np.empty(6)
+        np.subtract(p_d[0], p, out=full[:3])
+        full[3:] = so3_log_one(R_d[0] @ R.T)
+        feedforward = np.empty((offsets.shape[0], 6))
+        feedforward[:, :3] = v[1:]
+        feedforward[:, 3:] = w[1:]
+        if self._all_rows:
+            return full, feedforward
+        return full[self._rows], feedforward[:, self._rows]
 
     def desired_acceleration(self, t: ArrayLike) -> FloatArray:
         """``[p̈_d; ω̇_d]`` on the selected rows [m/s², rad/s²]."""
