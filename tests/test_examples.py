@@ -1,8 +1,9 @@
-"""The examples run and print what they promise."""
+"""The examples run and print what they promise (each in a temporary working folder)."""
 
 from __future__ import annotations
 
 import runpy
+import sys
 from pathlib import Path
 
 import pytest
@@ -11,7 +12,26 @@ EXAMPLES = Path(__file__).parents[1] / "examples"
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["quickstart.py", "custom_task.py", "clik_drift.py"])
-def test_example_runs(name: str, capsys: pytest.CaptureFixture[str]) -> None:
+@pytest.mark.parametrize(
+    ("name", "writes"),
+    [
+        ("quickstart.py", None),
+        ("custom_task.py", None),
+        ("clik_drift.py", None),
+        ("fast_circle.py", "out/time_scaling.png"),
+        ("compare_paper.py", "out/metrics.md"),
+    ],
+)
+def test_example_runs(
+    name: str,
+    writes: str | None,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sys, "argv", [name, "out"])
     runpy.run_path(str(EXAMPLES / name), run_name="__main__")
     assert capsys.readouterr().out.strip()
+    if writes is not None:
+        assert (tmp_path / writes).stat().st_size > 1000

@@ -21,6 +21,7 @@ from ..simulation.metrics import joint_profiles
 if TYPE_CHECKING:
     from ..scenarios.scenario import Scenario
     from ..simulation.loop import RunResult
+    from ..tasks.task import Task
 
 
 def joint_figure(result: RunResult, scenario: Scenario, derivative: int) -> tuple[Any, Any]:
@@ -74,3 +75,33 @@ def save_run_figures(result: RunResult, scenario: Scenario, folder: str | Path) 
         plt.close(fig)
         paths.append(path)
     return paths
+
+
+def time_scaling_figure(
+    runs: list[tuple[str, RunResult, Task]], title: str = "task scaling in time"
+) -> tuple[Any, Any]:
+    """Progress rate, accumulated delay and task error over time, a line per run.
+
+    Args:
+        runs: ``(label, result, task)``: the task each run followed (its error is taken at the
+            run's task clock).
+        title: Figure title.
+    """
+    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    for label, result, task in runs:
+        log = result.log
+        error, _ = task.error_norms(log.positions, log.task_time)
+        axes[0].plot(log.time[:-1], log.time_scaling, lw=1.2, label=label)
+        axes[1].plot(log.time, (log.time - log.task_time) * 1e3, lw=1.2, label=label)
+        axes[2].semilogy(log.time, np.maximum(error, 1e-12), lw=1.0, label=label)
+    axes[0].set_ylabel("progress rate [-]")
+    axes[0].set_ylim(-0.05, 1.1)
+    axes[1].set_ylabel("delay t − σ [ms]")
+    axes[2].set_ylabel("task error [m]")
+    axes[2].set_xlabel("time [s]")
+    axes[0].set_title(title)
+    axes[0].legend(loc="lower right", fontsize=8)
+    for ax in axes:
+        ax.grid(alpha=0.3, which="both")
+    fig.tight_layout()
+    return fig, axes
