@@ -7,6 +7,7 @@ receives the measured state ξ (joint-major, (15)) and the time, and returns the
 
 from __future__ import annotations
 
+import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from enum import IntEnum
@@ -99,6 +100,35 @@ class Controller(ABC):
     def qp_size(self) -> dict[str, int]:
         """Numbers of variables, equality and inequality rows of the cycle's QP (0 if none)."""
         return {"variables": 0, "equalities": 0, "inequalities": 0}
+
+    def _brake(
+        self,
+        reason: str,
+        start: float,
+        last_state: FloatArray | None,
+        previous: FloatArray | None = None,
+        *,
+        solve_time: float = 0.0,
+        iterations: int = 0,
+        solves: int = 0,
+    ) -> StepResult:
+        """A FAULT cycle: the :func:`braking_command` from the last valid state.
+
+        Args:
+            reason: What went wrong (the cycle's status).
+            start: ``time.perf_counter()`` at the start of the cycle.
+            last_state: Last valid (or predicted) state ``(n, k)``; ``None``: at rest at 0.
+            previous: Last command, to respect the bound on q^(k+1); ``None``: not bounded.
+            solve_time: Time already spent in solvers this cycle [s].
+            iterations: Solver iterations this cycle.
+            solves: Solves this cycle.
+        """
+        state = np.zeros((self.n_joints, self.order)) if last_state is None else last_state
+        command = braking_command(state, self.bounds, self.order, self.sample_time, previous)
+        total = time.perf_counter() - start
+        return StepResult(
+            command, Level.FAULT, reason, iterations, solves, total - solve_time, solve_time
+        )
 
     def _measured_state(self, xi: ArrayLike) -> FloatArray | None:
         """ξ as an ``(n, k)`` array, or ``None`` if it contains NaN/inf (a faulty measurement).

@@ -55,7 +55,7 @@ from ..qp.problem import QuadraticProgram
 from ..qp.solvers import QPSolution, QPSolver, make_solver
 from ..tasks.task import Task, check_initial_error
 from ..validation import FloatArray, as_order, as_positive_float
-from .base import Controller, Level, StepResult, as_initial_state, braking_command
+from .base import Controller, Level, StepResult, as_initial_state
 
 
 @dataclass(frozen=True)
@@ -323,15 +323,10 @@ class LocalQPController(Controller):
         solves: int = 0,
     ) -> StepResult:
         """Send the braking command from the last valid state and flag the cycle."""
-        state = (
-            self._last_state
-            if self._last_state is not None
-            else np.zeros((self.n_joints, self.order))
-        )
-        command = braking_command(state, self.bounds, self.order, self.sample_time)
-        self._previous = command if self.order == 1 else self._previous
+        result = self._brake(
+            reason, start, self._last_state, solve_time=solve_time, iterations=iterations,
+            solves=solves,
+        )  # fmt: skip
+        self._previous = result.command if self.order == 1 else self._previous
         self._solver.reset()
-        total = time.perf_counter() - start
-        return StepResult(
-            command, Level.FAULT, reason, iterations, solves, total - solve_time, solve_time
-        )
+        return result

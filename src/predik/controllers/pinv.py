@@ -27,7 +27,7 @@ from ..exceptions import InvalidInputError
 from ..limits.bounds import JointBounds
 from ..tasks.task import Task, check_initial_error
 from ..validation import FloatArray, as_positive_float
-from .base import Controller, Level, StepResult, as_initial_state, braking_command
+from .base import Controller, Level, StepResult, as_initial_state
 
 
 @dataclass(frozen=True)
@@ -110,14 +110,7 @@ class PseudoInverseController(Controller):
         start = time.perf_counter()
         state = self._measured_state(xi)
         if state is None:
-            last = (
-                self._last_state if self._last_state is not None else np.zeros((self.n_joints, 1))
-            )
-            command = braking_command(last, self.bounds, 1, self.sample_time)
-            elapsed = time.perf_counter() - start
-            return StepResult(
-                command, Level.FAULT, "state measurement contains NaN or inf", 0, 0, elapsed, 0.0
-            )
+            return self._brake("state measurement contains NaN or inf", start, self._last_state)
         q = state[:, 0]
         raw = self.unsaturated(q, t)
         q_lo, q_hi = self.bounds.of(0)
