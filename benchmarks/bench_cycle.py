@@ -1,4 +1,4 @@
-"""Whole predictive cycle on paper-planar4, and a copy of every cycle's QP for the solver study."""
+"""Whole control cycles in closed loop, and a copy of the QP of some cycles for the solver study."""
 
 from __future__ import annotations
 
@@ -16,12 +16,15 @@ from predik.simulation.plant import IntegratorPlant
 @dataclass
 class CycleRun:
     scenario: str
+    controller: str
     order: int
-    cycle_time: np.ndarray  # [s], one per cycle
-    solve_time: np.ndarray  # [s], DAQP's share of each cycle
+    cycle_time: np.ndarray  # [s], one per cycle: the whole step() (build + solve + shift)
+    solve_time: np.ndarray  # [s], the QP backend's share of each cycle
     levels: np.ndarray
+    statuses: list[str] = field(default_factory=list)
     problems: list[QuadraticProgram] = field(default_factory=list)
     problem_cycles: list[int] = field(default_factory=list)
+    problem_statuses: list[str] = field(default_factory=list)
 
 
 def summary(times: np.ndarray) -> dict[str, float]:
@@ -32,17 +35,28 @@ def summary(times: np.ndarray) -> dict[str, float]:
     }
 
 
-def run_cycle(order: int, keep_every: int = 0, scenario: str = "paper-planar4") -> CycleRun:
-    """Closed loop of the whole task; keep a copy of the QP of every ``keep_every``-th cycle."""
+def run_cycle(
+    order: int,
+    keep_every: int = 0,
+    scenario: str = "paper-planar4",
+    controller: str = "predictive",
+) -> CycleRun:
+    """Closed loop of the whole task; keep a copy of the QP of every ``keep_every``-th cycle.
+
+    The plant is the integrator chain of the controller's order (1 for pink, whatever the
+    requested order).
+    """
     sc = get_builtin(scenario)
-    ctrl = sc.make_controller("predictive", order)
-    assert isinstance(ctrl, PredictiveController)
-    n, T = sc.bounds.n_joints, sc.sample_time
+    ctrl = sc.make_controller(controller, order)
+    k, n, T = ctrl.order, sc.bounds.n_joints, sc.sample_time
     cycles = round(sc.task.duration / T)
-    plant = IntegratorPlant(order, n, T)
-    xi = sc.initial_state(order)
+    plant = IntegratorPlant(k, n, T)
+    xi = sc.initial_state(k)
     ctrl.reset(xi)
-    run = CycleRun(sc.name, order, np.empty(cycles), np.empty(cycles), np.empty(cycles, int))
+    keep = keep_every and isinstance(ctrl, PredictiveController)
+    run = CycleRun(
+        sc.name, controller, k, np.empty(cycles), np.empty(cycles), np.empty(cycles, int)
+    )
     for i in range(cycles):
         t = i * T
         start = time.perf_counter()
@@ -50,9 +64,11 @@ def run_cycle(order: int, keep_every: int = 0, scenario: str = "paper-planar4") 
         run.cycle_time[i] = time.perf_counter() - start
         run.solve_time[i] = result.solve_time
         run.levels[i] = int(result.level)
-        if keep_every and i % keep_every == 0 and ctrl.problem.n_variables:
+        run.statuses.append(result.status)
+        if keep and i % keep_every == 0:
             # step() leaves the cycle's QP in ctrl.problem (the task rows of the accepted pass).
             run.problems.append(ctrl.problem.copy())
             run.problem_cycles.append(i)
+            run.problem_statuses.append(result.status if result.level == 0 else "fallback")
         xi = plant.advance(xi, result.command)
     return run

@@ -7,6 +7,7 @@ import os
 import platform
 import subprocess
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -17,9 +18,11 @@ from . import bench_cycle, bench_scaling, bench_solvers
 MODES: dict[str, dict[str, Any]] = {
     # repeats of each closed-loop run, every how many cycles a QP is kept, scaling cycles
     "quick": {"repeats": 1, "keep_every": 100, "scaling_cycles": 40, "full_sweep": False},
-    "default": {"repeats": 2, "keep_every": 30, "scaling_cycles": 150, "full_sweep": False},
-    "full": {"repeats": 3, "keep_every": 5, "scaling_cycles": 500, "full_sweep": True},
+    "default": {"repeats": 2, "keep_every": 10, "scaling_cycles": 150, "full_sweep": False},
+    "full": {"repeats": 3, "keep_every": 3, "scaling_cycles": 500, "full_sweep": True},
 }
+PLANAR = "paper-planar4"
+PANDA = "panda-circle"
 
 
 def machine() -> dict[str, Any]:
@@ -35,90 +38,151 @@ def machine() -> dict[str, Any]:
         )
     except OSError:
         model = platform.processor()
+    affinity = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else None
     return {
         "cpu": model,
         "cores": os.cpu_count(),
+        "affinity": affinity,
+        "openblas_threads": os.environ.get("OPENBLAS_NUM_THREADS"),
         "python": platform.python_version(),
         "numpy": np.__version__,
     }
+
+
+def load_average() -> list[float] | None:
+    return [round(x, 2) for x in os.getloadavg()] if hasattr(os, "getloadavg") else None
 
 
 def us(value: float) -> str:
     return f"{1e6 * value:9.1f}"
 
 
+def quietest(runs: list[bench_cycle.CycleRun]) -> bench_cycle.CycleRun:
+    return min(runs, key=lambda r: float(np.median(r.cycle_time)))
+
+
+def timing_entry(run: bench_cycle.CycleRun) -> tuple[dict[str, float], dict[str, float]]:
+    cycle = bench_cycle.summary(run.cycle_time)
+    cycle["first"] = float(run.cycle_time[0])
+    return cycle, bench_cycle.summary(run.solve_time)
+
+
+def solver_case(run: bench_cycle.CycleRun) -> dict[str, Any]:
+    """The solver comparison on the hard QPs of the cycles DAQP solved "optimal"."""
+    problems, excluded = bench_solvers.hard_problems(run.problems, run.problem_statuses)
+    results = bench_solvers.solve_all(problems)
+    case: dict[str, Any] = {
+        "solver_comparison": {
+            "kept_qps": len(run.problems),
+            "compared_qps": len(problems),
+            "excluded_not_optimal": excluded,
+            "agreement": bench_solvers.agreement(results),
+            "ratio_daqp_to": bench_solvers.ratios(results),
+        }
+    }
+    for name, result in results.items():
+        if "times" not in result:
+            case[f"{name}_solve_time_s"] = {"error": result["error"]}
+            continue
+        times = result["times"][np.isfinite(result["times"])]
+        entry: dict[str, Any] = bench_cycle.summary(times) if times.size else {}
+        entry["failed"] = result["failed"]
+        case[f"{name}_solve_time_s"] = entry
+    return case
+
+
 def run(
     json_path: str | os.PathLike[str] = "bench.json",
     mode: str = "default",
     plot_path: str | os.PathLike[str] | None = None,
-    echo=print,
+    echo: Callable[[str], Any] = print,
 ) -> dict[str, Any]:
     settings = MODES[mode]
     started = time.perf_counter()
-    cases = []
+    load_start = load_average()
+    cases: list[dict[str, Any]] = []
     echo(f"machine: {machine()}")
+    echo(f"load average (1, 5, 15 min) at start: {load_start}")
     echo(
-        "\npaper-planar4, predictive, whole cycle [µs] (quietest of "
-        f"{settings['repeats']} runs by median)"
+        f"\nwhole control cycle [µs] (quietest of {settings['repeats']} runs by median; "
+        "soft = cycles not solved at the nominal level)"
     )
-    echo(
-        f"{'k':>2} {'median':>9} {'p99':>9} {'max':>9} {'first':>9} {'solve med':>9} "
-        f"{'solve p99':>9} {'soft':>5}"
+    header = (
+        f"{'scenario':>14} {'controller':>10} {'k':>2} {'median':>9} {'p99':>9} {'max':>9} "
+        f"{'first':>9} {'solve med':>9} {'solve p99':>9} {'soft':>5}"
     )
-    for order in (1, 2):
-        runs = [
-            bench_cycle.run_cycle(order, settings["keep_every"]) for _ in range(settings["repeats"])
-        ]
-        best = min(runs, key=lambda r: float(np.median(r.cycle_time)))
-        cycle = bench_cycle.summary(best.cycle_time)
-        cycle["first"] = float(best.cycle_time[0])
-        solve = bench_cycle.summary(best.solve_time)
+    echo(header)
+
+    def report(run: bench_cycle.CycleRun) -> dict[str, Any]:
+        cycle, solve = timing_entry(run)
         echo(
-            f"{order:>2} {us(cycle['median'])} {us(cycle['p99'])} {us(cycle['max'])} "
-            f"{us(cycle['first'])} {us(solve['median'])} {us(solve['p99'])} "
-            f"{int((best.levels > 0).sum()):>5}"
+            f"{run.scenario:>14} {run.controller:>10} {run.order:>2} {us(cycle['median'])} "
+            f"{us(cycle['p99'])} {us(cycle['max'])} {us(cycle['first'])} "
+            f"{us(solve['median'])} {us(solve['p99'])} {int((run.levels > 0).sum()):>5}"
         )
-        results = bench_solvers.solve_all(best.problems)
-        case: dict[str, Any] = {
-            "scenario": best.scenario,
-            "order": order,
-            "cycles": int(best.cycle_time.size),
-            "non_nominal_cycles": int((best.levels > 0).sum()),
+        return {
+            "scenario": run.scenario,
+            "controller": run.controller,
+            "order": run.order,
+            "cycles": int(run.cycle_time.size),
+            "non_nominal_cycles": int((run.levels > 0).sum()),
             "cycle_time_s": cycle,
             "solve_time_s": solve,
-            "solver_comparison_qps": len(best.problems),
         }
-        for name, result in results.items():
-            if "times" not in result:
-                case[f"{name}_solve_time_s"] = {"error": result["error"]}
-                continue
-            times = result["times"][np.isfinite(result["times"])]
-            entry = bench_cycle.summary(times) if times.size else {}
-            entry.update(
-                failed=result["failed"], max_deviation_from_daqp=result["max_deviation_from_daqp"]
-            )
-            case[f"{name}_solve_time_s"] = entry
-        case["ratio_daqp_to"] = bench_solvers.ratios(results)
+
+    keep = settings["keep_every"]
+    for order in (1, 2):
+        best = quietest([bench_cycle.run_cycle(order, keep) for _ in range(settings["repeats"])])
+        case = report(best)
+        case.update(solver_case(best))
         cases.append(case)
+    try:
+        # predictive and pink alternate, so that both see the same load.
+        predictive_runs, pink_runs = [], []
+        for _ in range(settings["repeats"]):
+            predictive_runs.append(bench_cycle.run_cycle(2, 5 * keep, PANDA))
+            pink_runs.append(bench_cycle.run_cycle(1, 0, PANDA, "pink"))
+    except (ImportError, KeyError, ValueError) as error:  # Pinocchio / pink not installed
+        echo(f"{PANDA}: skipped ({error!r})")
+    else:
+        best = quietest(predictive_runs)
+        case = report(best)
+        case.update(solver_case(best))
+        cases.append(case)
+        pink = report(quietest(pink_runs))
+        ratio = case["cycle_time_s"]["median"] / pink["cycle_time_s"]["median"]
+        case["ratio_to_pink_median"] = ratio
+        cases.append(pink)
+        echo(f"{PANDA}: predictive whole cycle / pink single step (medians) = {ratio:.2f}")
     echo(
-        "\nthe same QPs (every "
-        f"{settings['keep_every']}th cycle) by each backend: solve time [µs], ratio DAQP/backend"
+        "\nthe same hard QPs (every kept cycle that DAQP solved 'optimal'; soft-tail cycles "
+        "excluded) by each backend: solve time [µs], per-QP ratio DAQP/backend, agreement"
     )
     echo(
-        f"{'k':>2} {'backend':>8} {'median':>9} {'p99':>9} {'ratio med':>9} {'ratio p99':>9} "
-        f"{'max |Δx|':>9} {'failed':>6}"
+        f"{'scenario':>14} {'k':>2} {'backend':>8} {'median':>9} {'p99':>9} {'ratio med':>9} "
+        f"{'ratio p99':>9} {'max |Δx|':>9} {'agree':>9} {'excl':>5}"
     )
     for case in cases:
+        if "solver_comparison" not in case:
+            continue
+        comparison = case["solver_comparison"]
         for name in bench_solvers.BACKENDS:
             entry = case.get(f"{name}_solve_time_s", {})
+            prefix = f"{case['scenario']:>14} {case['order']:>2} {name:>8}"
             if "median" not in entry:
-                echo(f"{case['order']:>2} {name:>8} unavailable {entry.get('error', '')}")
+                echo(f"{prefix} unavailable {entry.get('error', '')}")
                 continue
-            ratio = case["ratio_daqp_to"].get(name, {"median": 1.0, "p99": 1.0})
+            ratio = comparison["ratio_daqp_to"].get(name, {"median": 1.0, "p99": 1.0})
+            agree = comparison["agreement"].get(name)
+            shown = (
+                f"{agree['max_deviation']:9.1e} "
+                f"{agree['within_tolerance']:>4}/{agree['compared']:<4}"
+                if agree
+                else f"{'—':>9} {'—':>9}"
+            )
             echo(
-                f"{case['order']:>2} {name:>8} {us(entry['median'])} {us(entry['p99'])} "
-                f"{ratio['median']:9.3f} {ratio['p99']:9.3f} "
-                f"{entry['max_deviation_from_daqp']:9.1e} {entry['failed']:>6}"
+                f"{prefix} {us(entry['median'])} {us(entry['p99'])} {ratio['median']:9.3f} "
+                f"{ratio['p99']:9.3f} {shown} {comparison['excluded_not_optimal']:>5}"
             )
     echo(
         f"\nscaling ({settings['scaling_cycles']} cycles each, TimeGrid.geometric over 0.705 s, "
@@ -138,14 +202,17 @@ def run(
     json_path = Path(json_path)
     plot_path = Path(plot_path) if plot_path else json_path.with_name("bench_scaling.png")
     bench_scaling.plot(rows, str(plot_path))
-    report = {
+    report_data = {
         "machine": machine(),
+        "load_average_start": load_start,
+        "load_average_end": load_average(),
         "mode": mode,
         "cases": cases,
         "scaling": rows,
         "scaling_plot": str(plot_path),
         "wall_time_s": time.perf_counter() - started,
     }
-    json_path.write_text(json.dumps(report, indent=2))
-    echo(f"\nwrote {json_path} and {plot_path} in {report['wall_time_s']:.0f} s")
-    return report
+    json_path.write_text(json.dumps(report_data, indent=2))
+    echo(f"load average (1, 5, 15 min) at end: {report_data['load_average_end']}")
+    echo(f"\nwrote {json_path} and {plot_path} in {report_data['wall_time_s']:.0f} s")
+    return report_data

@@ -66,3 +66,68 @@ def test_unknown_backend_message() -> None:
 
     with pytest.raises(InvalidInputError, match=r"unknown QP solver 'nope'; available: .*daqp"):
         make_solver("nope")
+
+
+def controller_qps(order: int, cycles: int, keep_every: int) -> tuple[list, list[str]]:
+    """QPs of a paper-planar4 run (every keep_every-th cycle) and the status of their cycle."""
+    from predik.scenarios.builtin import get_builtin
+    from predik.simulation.plant import IntegratorPlant
+
+    scenario = get_builtin("paper-planar4")
+    ctrl = scenario.make_controller("predictive", order)
+    plant = IntegratorPlant(order, scenario.bounds.n_joints, scenario.sample_time)
+    xi = scenario.initial_state(order)
+    ctrl.reset(xi)
+    problems, statuses = [], []
+    for i in range(cycles):
+        result = ctrl.step(xi, i * scenario.sample_time)
+        if i % keep_every == 0:
+            problems.append(ctrl.problem.copy())
+            statuses.append(result.status if result.level == 0 else "fallback")
+        xi = plant.advance(xi, result.command)
+    return problems, statuses
+
+
+@pytest.fixture
+def benchmarks_on_path(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The benchmarks/ folder of the checkout (not installed) importable."""
+    from pathlib import Path
+
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1]))
+
+
+@pytest.mark.usefixtures("benchmarks_on_path")
+def test_hard_problems_keep_only_optimal_cycles_without_soft_rows() -> None:
+    from benchmarks.bench_solvers import hard_problems
+
+    problems, statuses = controller_qps(2, 40, 10)
+    statuses[1] = "soft"
+    kept, excluded = hard_problems(problems, statuses)
+    assert excluded == 1
+    assert len(kept) == len(problems) - 1
+    assert all(not p.soft.any() for p in kept)
+    assert problems[0].soft.any()  # the originals keep their soft tail
+    np.testing.assert_array_equal(kept[0].A, problems[0].A)
+
+
+@pytest.mark.usefixtures("benchmarks_on_path")
+@pytest.mark.parametrize("name", ["qpoases", "osqp", "proxqp"])
+def test_backends_agree_with_daqp_on_hard_controller_qps(name: str) -> None:
+    """On the hard QPs of nominal cycles every backend finds DAQP's solution to 1e-6, and it
+    meets the task equalities and the bound rows."""
+    pytest.importorskip({"qpoases": "casadi", "osqp": "osqp", "proxqp": "proxsuite"}[name])
+    from benchmarks.bench_solvers import SETTINGS, hard_problems
+
+    problems, statuses = controller_qps(2, 90, 30)
+    kept, _ = hard_problems(problems, statuses)
+    assert kept
+    daqp_solver, other = make_solver("daqp"), make_solver(name, SETTINGS.get(name))
+    for problem in kept:
+        x, y = daqp_solver.solve(problem).x, other.solve(problem).x
+        assert x is not None
+        assert y is not None
+        scale = max(1.0, float(np.abs(x).max()))
+        assert float(np.abs(y - x).max()) <= 1e-6 * scale
+        violations = problem.violations(y)
+        assert violations["equality"] <= 1e-6 * scale
+        assert violations["inequality_hard"] <= 1e-6 * scale

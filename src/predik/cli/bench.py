@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from importlib import import_module
 from pathlib import Path
@@ -20,8 +21,18 @@ import click
 )
 @click.option("--quick", "mode", flag_value="quick", help="Short run (about 40 s).")
 @click.option("--full", "mode", flag_value="full", help="Long run with the full scaling sweep.")
-def bench(json_path: str, mode: str | None) -> None:
-    """Time the predictive cycle, compare QP backends on its QPs, and sweep problem sizes."""
+@click.option(
+    "--cpu",
+    type=click.IntRange(min=0),
+    default=None,
+    help="Pin the process to this core (Linux); also set OPENBLAS_NUM_THREADS=1.",
+)
+def bench(json_path: str, mode: str | None, cpu: int | None) -> None:
+    """Time whole cycles (paper-planar4, panda-circle vs pink), compare QP solvers, sweep sizes."""
+    if cpu is not None:
+        if not hasattr(os, "sched_setaffinity"):
+            raise click.ClickException("--cpu needs os.sched_setaffinity (Linux)")
+        os.sched_setaffinity(0, {cpu})
     try:
         runner = import_module("benchmarks.runner")
     except ImportError:
