@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..exceptions import InvalidInputError
-from ..validation import FloatArray, as_float_array, as_positive_float
+from ..validation import FloatArray, as_float_array, as_positive_float, readonly
 
 
 class TimingLaw(ABC):
@@ -67,6 +67,23 @@ class Trapezoidal(TimingLaw):
             )
         self.peak_rate = 1.0 / (self.duration - self.acceleration_time)  # [1/s]
         self.peak_acceleration = self.peak_rate / self.acceleration_time  # [1/s²]
+        T, ta, v = self.duration, self.acceleration_time, self.peak_rate
+        # ṡ is piecewise linear through these knots; per segment (before 0, the three phases,
+        # after T) its start time, s and ṡ there, for progress_and_rate.
+        self._knots = readonly(np.array([0.0, ta, T - ta, T]))
+        self._rates = readonly(np.array([0.0, v, v, 0.0]))
+        ramp = 0.5 * v * ta  # s at the end of the acceleration phase
+        self._segments = readonly(
+            np.array(
+                [
+                    [0.0, 0.0, 0.0],
+                    [0.0, 0.0, 0.0],
+                    [ta, ramp, v],
+                    [T - ta, 1.0 - ramp, v],
+                    [T, 1.0, 0.0],
+                ]
+            )
+        )
 
     def __repr__(self) -> str:
         return f"Trapezoidal(duration={self.duration}, acceleration_time={self.acceleration_time})"
@@ -82,21 +99,19 @@ class Trapezoidal(TimingLaw):
         return s, sd, sdd
 
     def progress_and_rate(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """``s`` and ``ṡ`` without validation, from the symmetry ``s(T - t) = 1 - s(t)``.
+        """``s`` and ``ṡ`` without validation, in seven ufunc calls.
 
-        With h = min(t, T - t) the time to the nearer end (t clipped to [0, T]):
-        ``ṡ = a·min(h, t_a)`` and ``g(h) = ½a·min(h, t_a)² + v·max(h - t_a, 0)``, so that
-        ``s = g(h)`` on the first half and ``1 - g(h)`` on the second (the same values as
-        :meth:`__call__` up to rounding; ṡ is 0 outside (0, T) by construction).
+        ṡ is piecewise linear (``np.interp`` through 0, t_a, T - t_a, T; 0 outside), so on each
+        segment starting at t_k the trapezoid rule is exact:
+        ``s(t) = s(t_k) + ½ (t - t_k)(ṡ(t_k) + ṡ(t))``. The values equal :meth:`__call__` up to
+        rounding (before 0 the segment is s = 0, after T it is s = 1, both with ṡ = 0).
         """
-        T, ta, v, a = self.duration, self.acceleration_time, self.peak_rate, self.peak_acceleration
-        inside = np.minimum(np.maximum(t, 0.0), T)
-        remaining = T - inside
-        h = np.minimum(inside, remaining)
-        ramp = np.minimum(h, ta)
-        g = (0.5 * a) * ramp * ramp + v * np.maximum(h - ta, 0.0)
-        s = np.where(inside <= remaining, g, 1.0 - g)
-        return s, a * ramp
+        rate = np.interp(t, self._knots, self._rates)
+        start = self._segments[np.searchsorted(self._knots, t, side="right")]  # (..., 3)
+        s = (t - start[..., 0]) * (start[..., 2] + rate)
+        s *= 0.5
+        s += start[..., 1]
+        return s, rate
 
 
 class Quintic(TimingLaw):
