@@ -292,3 +292,30 @@ def test_daqp_constant_row_promise_gives_the_compared_solution(rng) -> None:
         np.testing.assert_allclose(x, y, atol=1e-9)
         np.testing.assert_allclose(z, y, atol=1e-9)
         np.testing.assert_allclose(problem.A[:2] @ x, problem.b_eq, atol=1e-9)
+
+
+def test_daqp_constant_row_promise_is_ignored_after_another_problem(rng) -> None:
+    """A problem with other bound rows solved in between is not hidden by the promise: the
+    promised problem's rows are compared and loaded again (solution of a fresh DAQP to 1e-9)."""
+    from predik.qp.problem import QuadraticProgram
+    from predik.qp.solvers import DaqpSolver
+
+    nv = 6
+    B = rng.standard_normal((nv, nv))
+    H = B @ B.T + nv * np.eye(nv)
+
+    def qp(G: np.ndarray) -> QuadraticProgram:
+        return QuadraticProgram.from_matrices(
+            H, rng.standard_normal(nv), rng.standard_normal((1, nv)), [0.3], G,
+            -0.2 * np.ones(8), 0.2 * np.ones(8), -np.ones(nv), np.ones(nv),
+        )  # fmt: skip
+
+    first, other = qp(rng.standard_normal((8, nv))), qp(rng.standard_normal((8, nv)))
+    solver = DaqpSolver()
+    for problem, promise in ((first, 1), (other, None), (first, 1)):
+        solver.assume_constant_rows(promise)
+        x = solver.solve(problem).x
+        y = DaqpSolver().solve(problem).x
+        assert x is not None
+        assert y is not None
+        np.testing.assert_allclose(x, y, atol=1e-9)

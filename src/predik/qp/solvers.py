@@ -108,15 +108,21 @@ class DaqpSolver(QPSolver):
         self._model: Any = None
         self._signature: tuple[Any, ...] | None = None
         self._constant_from: int | None = None
+        self._loaded: QuadraticProgram | None = None  # the problem whose H and rows DAQP holds
 
     def reset(self) -> None:
         """Drop the workspace; the next call sets DAQP up from scratch."""
         self._model = None
         self._signature = None
         self._constant_from = None
+        self._loaded = None
 
     def assume_constant_rows(self, start: int | None) -> None:
-        """Skip the comparison of ``H`` and of ``A[start:]`` with the previous call."""
+        """Skip the comparison of ``H`` and of ``A[start:]`` with the previous call.
+
+        Honoured only when the next problem is the same object as the previous one (a
+        different problem in between has its rows compared and loaded as usual).
+        """
         self._constant_from = start
 
     def solve(self, problem: QuadraticProgram) -> QPSolution:
@@ -132,6 +138,7 @@ class DaqpSolver(QPSolver):
                 self._signature = signature
             else:
                 self._update(problem)
+            self._loaded = problem
             v, fval, exitflag, info = self._model.solve()
         except (ValueError, RuntimeError, TypeError, np.linalg.LinAlgError) as error:
             self.reset()
@@ -173,7 +180,7 @@ class DaqpSolver(QPSolver):
 
     def _update(self, problem: QuadraticProgram) -> None:
         """Pass DAQP the new gradient, bounds and (only where A changed) LDP rows."""
-        if self._constant_from is not None:  # H and A[start:] promised unchanged
+        if self._constant_from is not None and problem is self._loaded:  # promised unchanged
             start, nv = self._constant_from, problem.n_variables
             changed = start > 0 and not np.array_equal(problem.A[:start], self._A[:start])
             if changed:
