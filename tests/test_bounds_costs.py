@@ -17,6 +17,7 @@ from predik import (
     paper_cost,
 )
 from predik.limits import input_box, stack_rows, state_bound_rows
+from predik.limits.horizon import implied_instants
 
 
 def make_bounds(n: int) -> JointBounds:
@@ -125,7 +126,7 @@ def test_costs_add_and_input_effort_alone(rng: np.random.Generator) -> None:
 
 @pytest.mark.parametrize("k", [1, 2, 3])
 def test_state_bound_rows_evaluate_predictions(k: int, rng: np.random.Generator) -> None:
-    """Rows of (36): G u + M z is q^(d)(τ_j) (time-major), bounds tiled per instant."""
+    """Rows of (36): G u + M z is q^(d)(τ_j) (time-major) at the instants kept, bounds tiled."""
     n = 3
     grid = grids()[0]
     model = PredictionModel(k, n, grid)
@@ -135,19 +136,48 @@ def test_state_bound_rows_evaluate_predictions(k: int, rng: np.random.Generator)
     xi0, u = rng.standard_normal(n * k), rng.standard_normal(n * grid.n_control)
     z = np.concatenate((xi0, rng.standard_normal(n)))
     for d, block in enumerate(blocks):
+        beyond = grid.prediction_times > grid.control_horizon + 1e-12  # soft rows, all kept
+        kept = ~implied_instants(model, d) | beyond
+        taus = grid.prediction_times[kept]
+        np.testing.assert_array_equal(block.time, np.repeat(taus, n))
         np.testing.assert_allclose(
-            block.G @ u + block.M @ z, model.predict(xi0, u, d).ravel(), atol=1e-12
+            block.G @ u + block.M @ z, model.predict(xi0, u, d)[kept].ravel(), atol=1e-12
         )
         lo, hi = bounds.of(d)
-        np.testing.assert_array_equal(block.lower, np.tile(lo, grid.n_prediction))
-        np.testing.assert_array_equal(block.upper, np.tile(hi, grid.n_prediction))
+        np.testing.assert_array_equal(block.lower, np.tile(lo, taus.size))
+        np.testing.assert_array_equal(block.upper, np.tile(hi, taus.size))
         # Soft exactly beyond the control horizon b_c = 30T.
-        np.testing.assert_array_equal(
-            block.soft, np.repeat(grid.prediction_times > 0.030 + 1e-12, n)
-        )
+        np.testing.assert_array_equal(block.soft, np.repeat(taus > 0.030 + 1e-12, n))
     lb, ub = input_box(model, bounds)
     np.testing.assert_array_equal(lb, np.tile(bounds.of(k)[0], grid.n_control))
     np.testing.assert_array_equal(ub, np.tile(bounds.of(k)[1], grid.n_control))
+
+
+@pytest.mark.parametrize("tail", ["zero", "hold"])
+@pytest.mark.parametrize("k", [1, 2, 3])
+def test_dropped_instants_are_implied_by_their_neighbours(
+    k: int, tail: str, rng: np.random.Generator
+) -> None:
+    """A dropped row's q^(d)(τ_j) is the linear interpolation of the kept neighbours' values,
+    for any state and input: so a bound met at the neighbours is met at τ_j (convexity)."""
+    n = 2
+    T = 1e-3
+    grid = TimeGrid(T, np.array([1, 2, 5, 12, 30]) * T, np.arange(1, 121) * 2.5 * T, tail)
+    model = PredictionModel(k, n, grid)
+    taus = grid.prediction_times
+    dropped_any = False
+    for d in range(k):
+        implied = implied_instants(model, d)
+        kept = np.flatnonzero(~implied)
+        for _ in range(3):
+            xi0, u = rng.standard_normal(n * k), rng.standard_normal(n * grid.n_control)
+            q = model.predict(xi0, u, d)  # (p, n)
+            for j in np.flatnonzero(implied):
+                dropped_any = True
+                a, b = kept[kept < j].max(), kept[kept > j].min()
+                w = (taus[b] - taus[j]) / (taus[b] - taus[a])
+                np.testing.assert_allclose(q[j], w * q[a] + (1 - w) * q[b], atol=1e-9)
+    assert dropped_any
 
 
 def test_stack_rows_drops_duplicates_for_k1() -> None:

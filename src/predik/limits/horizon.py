@@ -13,6 +13,27 @@ from .bounds import JointBounds
 from .rows import InequalityRows
 
 
+def implied_instants(model: PredictionModel, derivative: int) -> np.ndarray:
+    """Prediction instants whose bound rows on q^(d) are implied by others, ``(p,)`` bool.
+
+    Within an input step (b_{i-1}, b_i] the prediction q^(d)(τ) is a polynomial of degree k − d
+    in τ for every input, and after the control horizon of degree k − 1 − d with the zero tail
+    (k − d with the hold tail). Where that degree is at most 1, q^(d) is affine on the segment,
+    so a bound that holds at the segment's first and last prediction instants holds at every
+    instant between them: those rows are redundant (exactly, for hard rows). Example: Table 1,
+    k = 2: the 29 position rows per joint between 30T and 705T, where the joints coast.
+    """
+    grid, k, d = model.grid, model.order, derivative
+    taus, ends = grid.prediction_times, grid.control_ends
+    segment = np.searchsorted(ends * (1.0 + 1e-12), taus, side="left")  # 0..c-1 steps, c tail
+    degree = np.where(segment < ends.size, k - d, k - d - (grid.tail == "zero"))
+    implied = np.zeros(taus.size, dtype=bool)
+    for s in np.unique(segment[degree <= 1]):
+        members = np.flatnonzero(segment == s)
+        implied[members[1:-1]] = True
+    return implied
+
+
 def state_bound_rows(
     model: PredictionModel,
     bounds: JointBounds,
@@ -21,7 +42,8 @@ def state_bound_rows(
 ) -> list[InequalityRows]:
     r"""Rows of (36): :math:`q^{(d)}_{min} \le L_d \xi_0 + F_d u \le q^{(d)}_{max}`.
 
-    One block per derivative d, each with a row per joint and prediction instant.
+    One block per derivative d, each with a row per joint and prediction instant, except the
+    hard rows implied by others (:func:`implied_instants`): exact, the QP only gets smaller.
 
     Args:
         model: Prediction model (gives L_d, F_d).
@@ -42,16 +64,20 @@ def state_bound_rows(
     blocks = []
     for d in chosen:
         lo, hi = bounds.of(d)
+        # Drop the implied rows that are hard. Soft rows stay: their penalty sums over the
+        # instants, and with the far rows of the tail reduced to one the plan anticipates less
+        # (measured: the paper's circle in 1 s, k = 2, then needs 45 SOFT_STATE cycles).
+        keep = ~(np.repeat(implied_instants(model, d), n) & ~soft)  # time-major rows, (n p,)
         M = np.hstack((model.L(d), np.zeros((n * taus.size, n))))  # (n p, n k + n)
         blocks.append(
             InequalityRows(
-                model.F(d),
-                M,
-                np.tile(lo, taus.size),
-                np.tile(hi, taus.size),
-                soft.copy(),
-                np.full(times.size, d),
-                times,
+                model.F(d)[keep],
+                M[keep],
+                np.tile(lo, taus.size)[keep],
+                np.tile(hi, taus.size)[keep],
+                soft[keep],
+                np.full(times.size, d)[keep],
+                times[keep],
             )
         )
     return blocks
