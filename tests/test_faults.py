@@ -17,29 +17,18 @@ import numpy as np
 import pytest
 from numpy.typing import ArrayLike
 
+import paper_setup
 from predik import (
-    CartesianReference,
-    Circle,
     Controller,
     Level,
-    PlanarArm,
     PositionTask,
-    PredictiveConfig,
-    PredictiveController,
     RunResult,
     StepResult,
-    TimeGrid,
-    Trapezoidal,
-    paper_cost,
     simulate,
 )
 from predik.qp import DaqpSolver, QPSolution, QuadraticProgram, register_solver
-from predik.robots.initial import closest_configuration
-from predik.scenarios import paper_bounds
 
-ARM = PlanarArm([1.0, 1.0, 1.0, 1.0])
-BOUNDS = paper_bounds()
-T = 1e-3
+ARM, BOUNDS, T = paper_setup.ARM, paper_setup.BOUNDS, paper_setup.T
 FAULTY = frozenset(range(100, 110))  # cycles 100..109
 DURATION = 0.3  # [s], 300 cycles
 RECOVERED_ERROR = 1e-3  # [m], task error at the end of the run
@@ -114,23 +103,14 @@ class NanMeasurement(Controller):
         return self.inner.step(measured, t)
 
 
-def circle_task(task_type: type[PositionTask] = PositionTask) -> PositionTask:
-    return task_type(ARM, CartesianReference(Circle([0.0, 2.0], 1.0), Trapezoidal(3.0, 0.5)))
-
-
-def initial_state(order: int) -> np.ndarray:
-    xi0 = np.zeros(4 * order)
-    xi0[::order] = closest_configuration(ARM, [1.0, 2.0], BOUNDS)
-    return xi0
+initial_state = paper_setup.initial_state
 
 
 def make_controller(order: int, fault: str) -> Controller:
     solver = {"no-solution": NoSolution.name, "raises": Raising.name}.get(fault, "daqp")
-    task = circle_task(NanJacobian if fault == "nan-jacobian" else PositionTask)
-    config = PredictiveConfig(
-        order=order, grid=TimeGrid.table1(T), cost=paper_cost(5e-3), solver=solver
-    )
-    controller: Controller = PredictiveController(task, BOUNDS, config)
+    task_type = NanJacobian if fault == "nan-jacobian" else PositionTask
+    task = paper_setup.circle_task(acceleration_time=0.5, task_type=task_type)
+    controller: Controller = paper_setup.controller(order, task, solver=solver)
     if fault == "nan-state":
         controller = NanMeasurement(controller)
     return controller
@@ -192,7 +172,9 @@ def test_fault_gives_braking_command_and_recovers(order: int, fault: str) -> Non
     after = log.level[last:]
     assert (after != Level.FAULT).all()
     assert (log.level[-50:] <= Level.SOFT_TAIL).all()
-    error, _ = circle_task().error_norms(log.positions[-1:], log.task_time[-1:])
+    error, _ = paper_setup.circle_task(acceleration_time=0.5).error_norms(
+        log.positions[-1:], log.task_time[-1:]
+    )
     assert error[0] < RECOVERED_ERROR
     # With task scaling the task clock stops while braking: the delay is at least the window.
     assert metrics["time_scaling"]["final_delay_s"] >= len(FAULTY) * T - 1e-12

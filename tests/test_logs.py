@@ -9,40 +9,25 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
+import paper_setup
 from predik import (
-    CartesianReference,
-    Circle,
     Level,
-    PlanarArm,
-    PositionTask,
-    PredictiveConfig,
     PredictiveController,
     RunLog,
     RunResult,
-    TimeGrid,
-    Trapezoidal,
-    paper_cost,
     simulate,
 )
 from predik.cli.main import main
-from predik.robots.initial import closest_configuration
-from predik.scenarios import paper_bounds
 
-ARM = PlanarArm([1.0, 1.0, 1.0, 1.0])
-BOUNDS = paper_bounds()
-T = 1e-3
+ARM, BOUNDS, T = paper_setup.ARM, paper_setup.BOUNDS, paper_setup.T
 
 
 def controller(order: int = 2, duration: float = 3.0) -> PredictiveController:
-    reference = CartesianReference(Circle([0.0, 2.0], 1.0), Trapezoidal(duration, duration / 6))
-    config = PredictiveConfig(order=order, grid=TimeGrid.table1(T), cost=paper_cost(5e-3))
-    return PredictiveController(PositionTask(ARM, reference), BOUNDS, config)
+    return paper_setup.controller(order, paper_setup.circle_task(duration))
 
 
 def initial_state(order: int = 2) -> np.ndarray:
-    xi0 = np.zeros(4 * order)
-    xi0[::order] = closest_configuration(ARM, [1.0, 2.0], BOUNDS)
-    return xi0
+    return paper_setup.initial_state(order)
 
 
 def assert_logs_equal(a: RunLog, b: RunLog) -> None:

@@ -16,21 +16,11 @@ import tracemalloc
 import numpy as np
 import pytest
 
+import paper_setup
 from predik import (
-    CartesianReference,
-    Circle,
     Level,
-    PlanarArm,
-    PositionTask,
-    PredictiveConfig,
-    PredictiveController,
-    TimeGrid,
-    Trapezoidal,
-    paper_cost,
     simulate,
 )
-from predik.robots.initial import closest_configuration
-from predik.scenarios import paper_bounds
 
 DURATION = 60.0  # [s]
 T = 1e-3  # [s]
@@ -43,13 +33,9 @@ STATE_TOLERANCE = 1e-6  # DAQP primal tolerance on the hard rows
 
 @pytest.mark.slow
 def test_sixty_seconds_flat_memory_complete_log() -> None:
-    arm = PlanarArm([1.0, 1.0, 1.0, 1.0])
-    bounds = paper_bounds()
-    reference = CartesianReference(Circle([0.0, 2.0], 1.0, turns=20), Trapezoidal(DURATION, 0.5))
-    config = PredictiveConfig(order=2, grid=TimeGrid.table1(T), cost=paper_cost(5e-3))
-    controller = PredictiveController(PositionTask(arm, reference), bounds, config)
-    xi0 = np.zeros(8)
-    xi0[::2] = closest_configuration(arm, [1.0, 2.0], bounds)
+    task = paper_setup.circle_task(DURATION, turns=20, acceleration_time=0.5)
+    controller = paper_setup.controller(2, task)
+    xi0 = paper_setup.initial_state(2)
     samples: dict[int, tuple[int, int]] = {}
 
     def sample_memory(done: int, total: int) -> None:

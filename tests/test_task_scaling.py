@@ -24,22 +24,13 @@ from functools import cache
 import numpy as np
 import pytest
 
+import paper_setup
 from conftest import planar_fk, trapezoidal_progress
 from predik import (
-    CartesianReference,
-    Circle,
     Level,
-    PlanarArm,
-    PositionTask,
-    PredictiveConfig,
-    PredictiveController,
     RunResult,
-    TimeGrid,
-    Trapezoidal,
-    paper_cost,
     simulate,
 )
-from predik.robots.initial import closest_configuration
 from predik.scenarios import paper_bounds
 
 pytestmark = pytest.mark.slow
@@ -54,20 +45,9 @@ HARD_STATE_LEVELS = (Level.NOMINAL, Level.SOFT_TAIL, Level.SCALED)
 @cache
 def run(order: int, duration: float, task_scaling: bool = True) -> RunResult:
     """The paper's planar4 scenario with the circle done in ``duration`` seconds."""
-    arm = PlanarArm(LENGTHS)
-    bounds = paper_bounds()
-    reference = CartesianReference(Circle(CENTER, RADIUS), Trapezoidal(duration, duration / 6))
-    config = PredictiveConfig(
-        order=order,
-        grid=TimeGrid.table1(1e-3),
-        cost=paper_cost(5e-3),
-        task_scaling=task_scaling,
-    )
-    controller = PredictiveController(PositionTask(arm, reference), bounds, config)
-    q0 = closest_configuration(arm, [1.0, 2.0], bounds)
-    xi0 = np.zeros(4 * order)
-    xi0[::order] = q0
-    return simulate(controller, xi0, 3.0 * duration)
+    task = paper_setup.circle_task(duration)
+    controller = paper_setup.controller(order, task, task_scaling=task_scaling)
+    return simulate(controller, paper_setup.initial_state(order), 3.0 * duration)
 
 
 def end_effector(result: RunResult) -> np.ndarray:
