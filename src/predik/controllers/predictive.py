@@ -37,7 +37,7 @@ from ..qp.solvers import QPSolution, QPSolver, make_solver
 from ..tasks.task import Task, check_initial_error
 from ..timegrid import TimeGrid
 from ..validation import FloatArray, as_order, as_positive_float
-from .base import Controller, Level, StepResult, as_initial_state, braking_command
+from .base import Controller, Level, StepResult, as_initial_state
 from .scaling import ScalingWeights, scaled_problem
 
 
@@ -169,7 +169,7 @@ class PredictiveController(Controller):
         self._z = np.zeros(model.n_state + n)  # [ξ0; u_prev]
         self._q_lin = np.zeros((c, n))
         self.plan = np.zeros((c, n))
-        self._last_state: FloatArray | None = None
+        self._last_state: FloatArray = np.zeros((n, k))  # last valid state, then predicted
         self._hold = zero_order_hold(k, self.sample_time)  # (E, g): one-sample transition
         self._started = False
 
@@ -394,24 +394,19 @@ class PredictiveController(Controller):
         With task scaling on, the task clock stops while braking and the progress rate restarts
         from 0 afterwards, so the task resumes where the arm stopped instead of far ahead.
         """
-        state = (
-            self._last_state if self._last_state is not None else np.zeros((self._n, self.order))
-        )
         previous = self._z[self._n * self.order :]
-        command = braking_command(state, self.bounds, self.order, self.sample_time, previous)
-        E, g = self._hold
-        self._last_state = state @ E.T + command[:, None] * g
-        self._z[self._n * self.order :] = command
-        self._solver.reset()
-        rate = 1.0
-        if self.config.task_scaling:
-            rate = self._scaling = 0.0
-            self._delay += self.sample_time
-        total = time.perf_counter() - start
-        return StepResult(
-            command, Level.FAULT, reason, iterations, 1, total - solve_time, solve_time,
-            time_scaling=rate,
+        result = self._brake(
+            reason, start, self._last_state, previous, solve_time=solve_time,
+            iterations=iterations, solves=1,
         )  # fmt: skip
+        E, g = self._hold
+        self._last_state = self._last_state @ E.T + result.command[:, None] * g
+        self._z[self._n * self.order :] = result.command
+        self._solver.reset()
+        if self.config.task_scaling:
+            result.time_scaling = self._scaling = 0.0
+            self._delay += self.sample_time
+        return result
 
     def predicted(self, derivative: int = 0) -> FloatArray:
         """Predicted q^(d) of the last accepted plan from the last state, shape ``(p, n)``."""
