@@ -12,5 +12,7 @@ for order in (1, 2):
         config = dataclasses.replace(scenario.predictive, order=order, clik_gain=gain)
         controller = predik.PredictiveController(scenario.task, scenario.bounds, config)
         metrics = predik.simulate(controller, scenario.initial_state(order)).metrics
-        print(f"| {order} | {gain:g} | {metrics['task_error_max']:.2e} | "
-              f"{metrics['task_error_rms']:.2e} |")
+        print(
+            f"| {order} | {gain:g} | {metrics['task_error_max']:.2e} | "
+            f"{metrics['task_error_rms']:.2e} |"
+        )

@@ -22,9 +22,11 @@ for duration, order in ((1.0, 1), (0.5, 2)):
     controller = predik.PredictiveController(task, scenario.bounds, config)
     result = predik.simulate(controller, scenario.initial_state(order), duration=3 * duration)
     m = result.metrics
-    print(f"circle in {duration} s, k = {order}: min rate {m['time_scaling']['min']:.3f}, "
-          f"delay {m['time_scaling']['final_delay_s']:.3f} s, task error max "
-          f"{m['task_error_max']:.2e} m, violations {m['violation']}, levels {m['levels']}")
+    print(
+        f"circle in {duration} s, k = {order}: min rate {m['time_scaling']['min']:.3f}, "
+        f"delay {m['time_scaling']['final_delay_s']:.3f} s, task error max "
+        f"{m['task_error_max']:.2e} m, violations {m['violation']}, levels {m['levels']}"
+    )
     runs.append((f"circle in {duration} s, k = {order}", result, task))
 
 out.mkdir(parents=True, exist_ok=True)

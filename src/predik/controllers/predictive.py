@@ -283,9 +283,7 @@ class PredictiveController(Controller):
                 problem.ub, problem.n_eq, self._all_soft,
             )  # fmt: skip
             attempts.append((relaxed, self._fallback_solver, Level.SOFT_STATE))
-        attempts.append(
-            (self._task_penalised(problem), self._fallback_solver, Level.TASK_RELAXED)
-        )
+        attempts.append((self._task_penalised(problem), self._fallback_solver, Level.TASK_RELAXED))
         # Last: every state bound soft, no task term (back inside the bounds). Once the state
         # is outside a bound (after a SOFT_STATE cycle) any hard state row is infeasible:
         # without this the arm brakes to rest outside the bound and every later cycle FAULTs.

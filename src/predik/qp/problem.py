@@ -97,9 +97,7 @@ class QuadraticProgram:
         for name, lo, hi in (("h_lower", hl, hu), ("lb", lbv, ubv)):
             if (lo > hi).any():
                 i = int(np.argmax(lo > hi))
-                raise InvalidInputError(
-                    f"{name}[{i}] = {lo[i]} exceeds its upper bound {hi[i]}"
-                )
+                raise InvalidInputError(f"{name}[{i}] = {lo[i]} exceeds its upper bound {hi[i]}")
         return cls(
             Hm,
             gv,
