@@ -144,10 +144,16 @@ def test_cli_run_writes_json_plots_and_log(tmp_path: Path) -> None:
         assert np.isfinite(log["command"]).all()
 
 
-def test_doubling_grid_preset() -> None:
-    from predik import TimeGrid
+def test_growing_grid_presets() -> None:
+    from predik import InvalidInputError, TimeGrid
 
     grid = TimeGrid.doubling(2e-3)
     np.testing.assert_allclose(grid.control_ends, 2e-3 * 2.0 ** np.arange(10))
     np.testing.assert_allclose(grid.prediction_times, TimeGrid.table1(2e-3).prediction_times)
     np.testing.assert_allclose(grid.control_durations[1:], grid.control_ends[:-1])
+    sparse = TimeGrid.growing(1e-3, n_control=4, factor=8.0)
+    np.testing.assert_allclose(sparse.control_ends, [1e-3, 8e-3, 64e-3, 512e-3])
+    with pytest.raises(InvalidInputError, match=r"factor must be > 1, got 1\.0"):
+        TimeGrid.growing(1e-3, 4, 1.0)
+    with pytest.raises(InvalidInputError, match="n_control must be an integer >= 1, got 0"):
+        TimeGrid.growing(1e-3, 0)

@@ -134,17 +134,39 @@ class TimeGrid:
         return cls(T, multiples[:10] * T, multiples * T, tail)
 
     @classmethod
-    def doubling(cls, sample_time: float = 1e-3, tail: Tail = "zero") -> TimeGrid:
-        """Table 1's prediction instants with 10 input steps that double in length.
+    def growing(
+        cls,
+        sample_time: float = 1e-3,
+        n_control: int = 10,
+        factor: float = 2.0,
+        tail: Tail = "zero",
+    ) -> TimeGrid:
+        """Table 1's prediction instants with input steps growing by ``factor``.
 
-        Steps start at 0, T, 2T, 4T, …, 256T and end at T, 2T, …, 512T: the control horizon
-        covers most of the 0.705 s prediction horizon, so the plan can brake before a far bound
+        The steps end at T, factor·T, factor²·T, …: the control horizon covers most of the
+        0.705 s prediction horizon with few steps, so the plan can brake before a far bound
         instead of coasting into it with the zero tail (the k = 2 infeasibility of DESIGN.md
-        §3). Same QP size as Table 1.
+        §3), at the cost of a coarse input far ahead (the paper's argument for irregular
+        instants).
+
+        Args:
+            sample_time: T [s].
+            n_control: Number c of input steps.
+            factor: Ratio of consecutive step ends, > 1.
+            tail: Input after the control horizon.
         """
         T = as_positive_float("sample_time", sample_time)
-        ends = 2.0 ** np.arange(10) * T  # T, 2T, 4T, …, 512T
+        if isinstance(n_control, bool) or not isinstance(n_control, int) or n_control < 1:
+            raise InvalidInputError(f"n_control must be an integer >= 1, got {n_control!r}")
+        if not factor > 1.0:
+            raise InvalidInputError(f"factor must be > 1, got {factor!r}")
+        ends = float(factor) ** np.arange(n_control) * T
         return cls(T, ends, cls.table1(T).prediction_times, tail)
+
+    @classmethod
+    def doubling(cls, sample_time: float = 1e-3, tail: Tail = "zero") -> TimeGrid:
+        """:meth:`growing` with 10 steps ending at T, 2T, 4T, …, 512T (same QP size as Table 1)."""
+        return cls.growing(sample_time, 10, 2.0, tail)
 
     @classmethod
     def uniform(

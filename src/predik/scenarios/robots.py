@@ -57,10 +57,12 @@ def panda_circle() -> Scenario:
     (at p0 ≈ (0.307, 0, 0.487) m, pointing down) and draws a circle of radius 0.15 m in the
     vertical plane x = p0_x in front of the robot (the y-z plane), centre 0.15 m below p0, once
     in 4 s with a trapezoidal speed (0.5 s acceleration phase, peak 0.27 m/s), keeping its
-    orientation. k = 2, 1 kHz, Table 1's prediction instants with input steps doubling in
-    length (:meth:`TimeGrid.doubling`: with Table 1's 30 ms control horizon, the coast after it
-    runs joint 4 into its limit and 611 of 4000 cycles relax the far bounds, with peaks of
-    11.5 rad/s²; with the doubling steps none does, peak 1.9 rad/s²), the datasheet's
+    orientation. k = 2, 1 kHz, Table 1's 40 prediction instants (0.705 s) and 4 input steps
+    ending at 1, 8, 64 and 512 ms (:meth:`TimeGrid.growing`). With Table 1's 30 ms control
+    horizon the coast after it runs joint 4 into its limit: 611 of 4000 cycles relax the far
+    bounds, with accelerations up to 11.5 rad/s²; with steps reaching 512 ms none does (peak
+    1.9 rad/s²), and 4 steps track as well as 10 (2.4e-9 vs 2.3e-9 m) with a QP of 28 instead
+    of 70 variables (measured: cycle 154 vs 348 µs), the datasheet's
     acceleration and jerk limits, position and velocity limits from the URDF. The cost is
     (38)+(41) with q̄ = q0 (the posture pink's PostureTask keeps too): with the mid-range q̄ the
     self-motion toward it drives the joints up to 2.1 rad/s, close to the Panda's 2.175 rad/s
@@ -84,7 +86,7 @@ def panda_circle() -> Scenario:
         q0=q0,
         predictive=PredictiveConfig(
             order=2,
-            grid=TimeGrid.doubling(1e-3),
+            grid=TimeGrid.growing(1e-3, n_control=4, factor=8.0),
             cost=JointRangeAvailability(reference=q0) + InputEffort(5e-3),
         ),
     )
