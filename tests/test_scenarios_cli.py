@@ -157,3 +157,9 @@ def test_growing_grid_presets() -> None:
         TimeGrid.growing(1e-3, 4, 1.0)
     with pytest.raises(InvalidInputError, match="n_control must be an integer >= 1, got 0"):
         TimeGrid.growing(1e-3, 0)
+
+
+def test_growing_grid_from_toml(tmp_path: Path) -> None:
+    text = MINIMAL + "[controller]\ngrid = { n_control = 4, factor = 8.0 }\n"
+    scenario = load_scenario(write(tmp_path, text))
+    np.testing.assert_allclose(scenario.predictive.grid.control_ends, [1e-3, 8e-3, 64e-3, 0.512])

@@ -267,6 +267,7 @@ _GRID_KEYS = (
     "n_prediction",
     "prediction_horizon",
     "control_horizon",
+    "factor",
 )
 
 
@@ -280,6 +281,9 @@ def _build_grid(value: Any, sample_time: float, tail: Any) -> TimeGrid:
             f"[controller] grid must be 'table1', 'doubling' or a table, got {value!r}"
         )
     check_keys(value, _GRID_KEYS, "[controller.grid]")
+    if "factor" in value:
+        n_control = int(require(value, "n_control", "[controller.grid]"))
+        return TimeGrid.growing(sample_time, n_control, float(value["factor"]), tail)
     if "prediction_times" in value:
         if "step_starts" in value:
             return TimeGrid.from_step_starts(
