@@ -101,6 +101,18 @@ class Controller(ABC):
         """Numbers of variables, equality and inequality rows of the cycle's QP (0 if none)."""
         return {"variables": 0, "equalities": 0, "inequalities": 0}
 
+    _started: bool = False  # set by reset()
+
+    def _begin_cycle(self, xi: ArrayLike) -> tuple[float, FloatArray | None]:
+        """Start a cycle: the clock, and the measured state (``None`` if NaN/inf).
+
+        Raises:
+            InvalidInputError: If :meth:`reset` was not called, or ξ has the wrong shape.
+        """
+        if not self._started:
+            raise InvalidInputError("call reset(xi0) before step()")
+        return time.perf_counter(), self._measured_state(xi)
+
     def _brake(
         self,
         reason: str,

@@ -283,10 +283,7 @@ class LocalQPController(Controller):
 
     def step(self, xi: ArrayLike, t: float) -> StepResult:
         """Build and solve the cycle's QP; the command is clipped to the box exactly."""
-        if not self._started:
-            raise InvalidInputError("call reset(xi0) before step()")
-        start = time.perf_counter()
-        state = self._measured_state(xi)
+        start, state = self._begin_cycle(xi)
         if state is None:
             return self._fault("state measurement contains NaN or inf", start)
         self.problem = self.build(state, t)

@@ -23,7 +23,6 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..exceptions import InvalidInputError
 from ..limits.bounds import JointBounds
 from ..tasks.task import Task, check_initial_error
 from ..validation import FloatArray, as_positive_float
@@ -105,10 +104,7 @@ class PseudoInverseController(Controller):
 
     def step(self, xi: ArrayLike, t: float) -> StepResult:
         """The saturated pseudo-inverse command for the next sample."""
-        if not self._started:
-            raise InvalidInputError("call reset(xi0) before step()")
-        start = time.perf_counter()
-        state = self._measured_state(xi)
+        start, state = self._begin_cycle(xi)
         if state is None:
             return self._brake("state measurement contains NaN or inf", start, self._last_state)
         q = state[:, 0]

@@ -331,10 +331,7 @@ class PredictiveController(Controller):
 
     def step(self, xi: ArrayLike, t: float) -> StepResult:
         """Build, solve (with fallbacks), apply the first input and shift the prediction."""
-        if not self._started:
-            raise InvalidInputError("call reset(xi0) before step()")
-        start = time.perf_counter()
-        state = self._measured_state(xi)
+        start, state = self._begin_cycle(xi)
         if state is None:
             return self._fault("state measurement contains NaN or inf", start)
         self._load_state(state)
