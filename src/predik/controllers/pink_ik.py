@@ -146,14 +146,12 @@ class PinkController(Controller):
             limits=self._limits,
         )
         self._size["inequalities"] = 0 if problem.G is None else int(problem.G.shape[0])
+        self._started = True
 
     def step(self, xi: ArrayLike, t: float) -> StepResult:
         """Solve pink's ``solve_ik`` toward the reference at t + T; the velocity is the command."""
-        if self._configuration is None:
-            raise InvalidInputError("call reset(xi0) before step()")
-        start = time.perf_counter()
-        state = self._measured_state(xi)
-        if state is None:
+        start, state = self._begin_cycle(xi)
+        if state is None or self._configuration is None:
             return self._fault("state measurement contains NaN or inf", start)
         self._configuration.update(state[:, 0])
         self._frame_task.set_target(self._target(t + self.sample_time))
@@ -171,6 +169,5 @@ class PinkController(Controller):
         return StepResult(np.asarray(velocity, dtype=float), Level.NOMINAL, "optimal", 0, 1, total)
 
     def _fault(self, reason: str, start: float) -> StepResult:
-        """Stop the joints (zero velocity) and flag the cycle."""
-        total = time.perf_counter() - start
-        return StepResult(np.zeros(self.n_joints), Level.FAULT, reason, 0, 1, total)
+        """Stop the joints (the velocity-level braking command) and flag the cycle."""
+        return self._brake(reason, start, None, solves=1)
