@@ -17,6 +17,7 @@ from numpy.typing import ArrayLike
 
 from ..exceptions import InvalidInputError
 from ..limits.bounds import JointBounds
+from ..model import zero_order_hold
 from ..tasks.task import Task
 from ..validation import FloatArray, as_float_array
 
@@ -102,6 +103,8 @@ class Controller(ABC):
         return {"variables": 0, "equalities": 0, "inequalities": 0}
 
     _started: bool = False  # set by reset()
+    _last_state: FloatArray | None = None  # last valid state, moved one sample ahead
+    _hold_cache: tuple[FloatArray, FloatArray] | None = None
 
     def _begin_cycle(self, xi: ArrayLike) -> tuple[float, FloatArray | None]:
         """Start a cycle: the clock, and the measured state (``None`` if NaN/inf).
@@ -113,11 +116,21 @@ class Controller(ABC):
             raise InvalidInputError("call reset(xi0) before step()")
         return time.perf_counter(), self._measured_state(xi)
 
+    def _remember(self, state: FloatArray, command: FloatArray) -> None:
+        """Keep the state predicted one sample ahead, ``(n, k)``, for a later braking step."""
+        E, g = self._hold()
+        self._last_state = state @ E.T + command[:, None] * g
+
+    def _hold(self) -> tuple[FloatArray, FloatArray]:
+        """One-sample transition ``(E, g)`` of one joint (computed once, then cached)."""
+        if self._hold_cache is None:
+            self._hold_cache = zero_order_hold(self.order, self.sample_time)
+        return self._hold_cache
+
     def _brake(
         self,
         reason: str,
         start: float,
-        last_state: FloatArray | None,
         previous: FloatArray | None = None,
         *,
         solve_time: float = 0.0,
@@ -126,17 +139,23 @@ class Controller(ABC):
     ) -> StepResult:
         """A FAULT cycle: the :func:`braking_command` from the last valid state.
 
+        The last valid state (a measurement, moved one sample ahead by the command that
+        followed it) is then moved ahead by the braking command too, so that a run of faulty
+        cycles keeps braking from where the joints are predicted to be, never from a stale
+        velocity (which would keep decelerating through zero and out of the bounds).
+
         Args:
             reason: What went wrong (the cycle's status).
             start: ``time.perf_counter()`` at the start of the cycle.
-            last_state: Last valid (or predicted) state ``(n, k)``; ``None``: at rest at 0.
             previous: Last command, to respect the bound on q^(k+1); ``None``: not bounded.
             solve_time: Time already spent in solvers this cycle [s].
             iterations: Solver iterations this cycle.
-            solves: Solves this cycle.
+            solves: QP solves this cycle.
         """
-        state = np.zeros((self.n_joints, self.order)) if last_state is None else last_state
+        state = np.zeros((self.n_joints, self.order)) if self._last_state is None else (
+            self._last_state)  # fmt: skip
         command = braking_command(state, self.bounds, self.order, self.sample_time, previous)
+        self._remember(state, command)
         total = time.perf_counter() - start
         return StepResult(
             command, Level.FAULT, reason, iterations, solves, total - solve_time, solve_time

@@ -49,7 +49,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from ..exceptions import InvalidInputError
+from ..exceptions import InvalidInputError, PredikError
 from ..limits.bounds import JointBounds
 from ..qp.problem import QuadraticProgram
 from ..qp.solvers import QPSolution, QPSolver, make_solver
@@ -192,7 +192,6 @@ class LocalQPController(Controller):
             self.config.solver, self.config.solver_settings
         )
         self._previous: FloatArray = np.zeros(n)  # k = 1: last velocity command [rad/s]
-        self._last_state: FloatArray | None = None
         self._started = False
         self.problem: QuadraticProgram | None = None
 
@@ -210,7 +209,7 @@ class LocalQPController(Controller):
     def reset(self, xi0: ArrayLike, t0: float = 0.0) -> None:
         """Validate ξ0 (bounds, task start) and forget the previous run."""
         state = as_initial_state(xi0, self.bounds, self.order).reshape(self.n_joints, self.order)
-        check_initial_error(self.task, state[:, 0], self.config.start_tolerance)
+        check_initial_error(self.task, state[:, 0], self.config.start_tolerance, t0)
         self._previous = np.zeros(self.n_joints)  # the arm starts at rest
         self._last_state = state
         self._solver.reset()
@@ -286,8 +285,14 @@ class LocalQPController(Controller):
         start, state = self._begin_cycle(xi)
         if state is None:
             return self._fault("state measurement contains NaN or inf", start)
-        self.problem = self.build(state, t)
-        solution, level = self._solve(self.problem)
+        try:
+            self.problem = self.build(state, t)
+        except InvalidInputError as error:  # NaN or inf from the kinematics or the reference
+            return self._fault(f"task rows are not finite: {error}", start)
+        try:
+            solution, level = self._solve(self.problem)
+        except (PredikError, ArithmeticError, RuntimeError, ValueError) as error:
+            return self._fault(f"QP solver raised {error!r}", start, solves=1)
         if solution.x is None:
             return self._fault(
                 f"QP failed: {solution.status} {solution.raw}",
@@ -298,7 +303,7 @@ class LocalQPController(Controller):
             )
         command = np.clip(solution.x, self._lb, self._ub)
         self._previous = command if self.order == 1 else self._previous
-        self._last_state = state
+        self._remember(state, command)
         solves = 1 + int(level >= Level.SOFT_STATE) + int(level >= Level.TASK_RELAXED)
         total = time.perf_counter() - start
         return StepResult(
@@ -321,9 +326,8 @@ class LocalQPController(Controller):
     ) -> StepResult:
         """Send the braking command from the last valid state and flag the cycle."""
         result = self._brake(
-            reason, start, self._last_state, solve_time=solve_time, iterations=iterations,
-            solves=solves,
-        )  # fmt: skip
+            reason, start, solve_time=solve_time, iterations=iterations, solves=solves
+        )
         self._previous = result.command if self.order == 1 else self._previous
         self._solver.reset()
         return result

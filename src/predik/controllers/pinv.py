@@ -79,7 +79,6 @@ class PseudoInverseController(Controller):
         half = np.where(finite, 0.5 * (q_hi - q_lo), 1.0)
         self._centering = np.where(finite, self.config.centering_gain / half**2, 0.0)  # (n,)
         self._q_bar = bounds.mid_range
-        self._last_state: FloatArray | None = None
         self._started = False
 
     def __repr__(self) -> str:
@@ -88,7 +87,7 @@ class PseudoInverseController(Controller):
     def reset(self, xi0: ArrayLike, t0: float = 0.0) -> None:
         """Validate ξ0 (bounds, task start)."""
         state = as_initial_state(xi0, self.bounds, 1).reshape(self.n_joints, 1)
-        check_initial_error(self.task, state[:, 0], self.config.start_tolerance)
+        check_initial_error(self.task, state[:, 0], self.config.start_tolerance, t0)
         self._last_state = state
         self._started = True
 
@@ -96,6 +95,8 @@ class PseudoInverseController(Controller):
         """The Liégeois command before saturation [rad/s], shape ``(n,)``."""
         task = self.task
         J = task.jacobian(q)
+        if not np.isfinite(J).all():
+            return np.full(self.n_joints, np.nan)  # the caller brakes
         J_pinv = np.linalg.pinv(J, rcond=self.config.rcond)  # (n, m)
         reference = task.desired_velocity(t + 0.5 * self.sample_time)
         reference = reference + self.config.clik_gain * task.error(q, t)
@@ -106,9 +107,11 @@ class PseudoInverseController(Controller):
         """The saturated pseudo-inverse command for the next sample."""
         start, state = self._begin_cycle(xi)
         if state is None:
-            return self._brake("state measurement contains NaN or inf", start, self._last_state)
+            return self._brake("state measurement contains NaN or inf", start)
         q = state[:, 0]
         raw = self.unsaturated(q, t)
+        if not np.isfinite(raw).all():
+            return self._brake("kinematics returned NaN or inf", start)
         q_lo, q_hi = self.bounds.of(0)
         v_lo, v_hi = self.bounds.of(1)
         # One-step position bounds, clipped into the velocity bounds (so that lo <= hi).
@@ -116,7 +119,7 @@ class PseudoInverseController(Controller):
         hi = np.clip((q_hi - q) / self.sample_time, v_lo, v_hi)
         command = np.clip(raw, lo, hi)
         saturated = int(np.count_nonzero(command != raw))
-        self._last_state = state
+        self._remember(state, command)
         level = Level.TASK_RELAXED if saturated else Level.NOMINAL
         elapsed = time.perf_counter() - start
         return StepResult(

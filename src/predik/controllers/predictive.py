@@ -31,7 +31,7 @@ from ..exceptions import InvalidInputError, PredikError
 from ..limits.bounds import JointBounds
 from ..limits.horizon import input_box, input_rate_rows, state_bound_rows
 from ..limits.rows import stack_rows
-from ..model import PredictionModel, zero_order_hold
+from ..model import PredictionModel
 from ..qp.problem import QuadraticProgram
 from ..qp.solvers import QPSolution, QPSolver, make_solver
 from ..tasks.task import Task, check_initial_error
@@ -169,8 +169,6 @@ class PredictiveController(Controller):
         self._z = np.zeros(model.n_state + n)  # [ξ0; u_prev]
         self._q_lin = np.zeros((c, n))
         self.plan = np.zeros((c, n))
-        self._last_state: FloatArray = np.zeros((n, k))  # last valid state, then predicted
-        self._hold = zero_order_hold(k, self.sample_time)  # (E, g): one-sample transition
         self._started = False
 
     def __repr__(self) -> str:
@@ -366,8 +364,7 @@ class PredictiveController(Controller):
         # The next cycle linearises at the positions this plan predicts at T + b_i.
         self._q_lin[:] = self._L0s @ state.T + self._F0s @ self.plan
         self._z[self._n * self.order :] = command
-        E, g = self._hold
-        self._last_state = state @ E.T + command[:, None] * g  # predicted next state
+        self._remember(state, command)
         # Progress over the sample: for k = 1 the velocity is constant, s_1 T; for k >= 2 it
         # ramps from the previous rate to s_1, so the mean rate is the trapezoid of the two.
         rate = scaling if self.order == 1 else 0.5 * (self._scaling + scaling)
@@ -380,7 +377,12 @@ class PredictiveController(Controller):
         )  # fmt: skip
 
     def _fault(
-        self, reason: str, start: float, solve_time: float = 0.0, iterations: int = 0
+        self,
+        reason: str,
+        start: float,
+        solve_time: float = 0.0,
+        iterations: int = 0,
+        solves: int = 0,
     ) -> StepResult:
         """Send the braking command from the last valid state and flag the cycle.
 
@@ -391,11 +393,8 @@ class PredictiveController(Controller):
         """
         previous = self._z[self._n * self.order :]
         result = self._brake(
-            reason, start, self._last_state, previous, solve_time=solve_time,
-            iterations=iterations, solves=1,
-        )  # fmt: skip
-        E, g = self._hold
-        self._last_state = self._last_state @ E.T + result.command[:, None] * g
+            reason, start, previous, solve_time=solve_time, iterations=iterations, solves=solves
+        )
         self._z[self._n * self.order :] = result.command
         self._solver.reset()
         if self.config.task_scaling:

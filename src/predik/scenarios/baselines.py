@@ -40,8 +40,9 @@ def _options(scenario: Scenario, kind: str, allowed: tuple[str, ...]) -> dict[st
     return options
 
 
-def make_local_qp(scenario: Scenario, order: int) -> Controller:
-    """The local QP (3) (order 1) or (4) (order 2) for ``scenario``."""
+def make_local_qp(scenario: Scenario, order: int | None) -> Controller:
+    """The local QP (3) (order 1) or (4) (order 2; default: the scenario's order)."""
+    order = scenario.order if order is None else order
     if order not in (1, 2):
         raise InvalidInputError(f"local-qp supports order 1 or 2, got {order!r}")
     tuning = scenario.predictive
@@ -58,9 +59,9 @@ def make_local_qp(scenario: Scenario, order: int) -> Controller:
     return LocalQPController(scenario.task, scenario.bounds, LocalQPConfig(order=order, **settings))
 
 
-def make_pinv(scenario: Scenario, order: int) -> Controller:
-    """The pseudo-inverse baseline (velocity level only: ``order`` must be 1)."""
-    if order != 1:
+def make_pinv(scenario: Scenario, order: int | None) -> Controller:
+    """The pseudo-inverse baseline (velocity level only: ``order`` must be 1 or None)."""
+    if order not in (None, 1):
         raise InvalidInputError(f"pinv is a velocity-level method: order must be 1, got {order!r}")
     settings: dict[str, Any] = {
         "sample_time": scenario.sample_time,

@@ -224,8 +224,10 @@ class _PoseTaskWithStart(PoseTask):
 # --- the pink baseline --------------------------------------------------------------------
 
 
-def _pink(scenario: Scenario, order: int) -> Controller:
-    """The pink baseline, always at velocity level (k = 1; ``order`` does not apply)."""
+def _pink(scenario: Scenario, order: int | None) -> Controller:
+    """The pink baseline, at velocity level (``order`` must be 1 or None)."""
+    if order not in (None, 1):
+        raise InvalidInputError(f"pink is a velocity-level method: order must be 1, got {order!r}")
     if not isinstance(scenario.robot, PinocchioRobot):
         raise InvalidInputError(
             f"the pink baseline needs a URDF robot, scenario {scenario.name!r} has "

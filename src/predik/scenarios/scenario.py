@@ -16,7 +16,9 @@ from ..robots.base import Robot
 from ..tasks.task import Task
 from ..validation import FloatArray, as_float_array, as_order
 
-ControllerFactory = Callable[["Scenario", int], Controller]
+ControllerFactory = Callable[["Scenario", "int | None"], Controller]
+"""``factory(scenario, order)``; ``order`` None: the kind's default (the scenario's order for
+the predictive controller and the local QP, 1 for velocity-level methods)."""
 _CONTROLLERS: dict[str, ControllerFactory] = {}
 _PEERS: dict[str, tuple[int, Callable[[Scenario], bool]]] = {}
 
@@ -101,17 +103,22 @@ class Scenario:
         return replace(self, predictive=replace(self.predictive, order=as_order(order)))
 
     def make_controller(self, kind: str = "predictive", order: int | None = None) -> Controller:
-        """Build a controller of the given kind for this scenario."""
-        k = self.order if order is None else as_order(order)
+        """Build a controller of the given kind for this scenario.
+
+        Args:
+            kind: A registered kind (:func:`controller_kinds`).
+            order: k; ``None``: the kind's default (the scenario's order for ``predictive``
+                and ``local-qp``, 1 for the velocity-level ``pinv`` and ``pink``).
+        """
         if kind not in _CONTROLLERS:
             raise InvalidInputError(
                 f"unknown controller {kind!r}; available: {', '.join(controller_kinds())}"
             )
-        return _CONTROLLERS[kind](self, k)
+        return _CONTROLLERS[kind](self, None if order is None else as_order(order))
 
 
-def _predictive(scenario: Scenario, order: int) -> Controller:
-    config = replace(scenario.predictive, order=order)
+def _predictive(scenario: Scenario, order: int | None) -> Controller:
+    config = replace(scenario.predictive, order=scenario.order if order is None else order)
     return PredictiveController(scenario.task, scenario.bounds, config)
 
 
