@@ -37,8 +37,10 @@ def test_pink_needs_a_urdf_robot_and_a_full_task():
 def test_pink_tracks_ur5_line_at_velocity_level():
     pytest.importorskip("pink")
     scenario = get_builtin("ur5-line")
-    controller = scenario.make_controller("pink", order=2)
+    controller = scenario.make_controller("pink")
     assert controller.order == 1  # pink always commands velocities
+    with pytest.raises(InvalidInputError, match="pink is a velocity-level method"):
+        scenario.make_controller("pink", order=2)
     result = simulate(controller, scenario.initial_state(1), 0.5)
     log, bounds = result.log, scenario.bounds
     q, qd = log.state[:, :, 0], log.command

@@ -152,8 +152,11 @@ class Controller(ABC):
             iterations: Solver iterations this cycle.
             solves: QP solves this cycle.
         """
-        state = np.zeros((self.n_joints, self.order)) if self._last_state is None else (
-            self._last_state)  # fmt: skip
+        state = (
+            np.zeros((self.n_joints, self.order))
+            if self._last_state is None
+            else self._last_state
+        )
         command = braking_command(state, self.bounds, self.order, self.sample_time, previous)
         self._remember(state, command)
         total = time.perf_counter() - start

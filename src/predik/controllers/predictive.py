@@ -19,8 +19,10 @@ the bound rows and their parameter matrices, the control-instant matrices.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from functools import partial
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -195,8 +197,8 @@ class PredictiveController(Controller):
         self._last_state = state
         self._delay = 0.0
         self._scaling = 1.0
-        self._solver.reset()
-        self._scaling_solver.reset()
+        for solver in (self._solver, self._scaling_solver, self._fallback_solver):
+            solver.reset()
         self._started = True
 
     @property
@@ -247,7 +249,7 @@ class PredictiveController(Controller):
             b_eq -= np.matmul(J, free_velocity[:, :, None])[..., 0]  # J_i (L_1c ξ0)_i
         self.problem.lower[: c * m] = self.problem.upper[: c * m]
 
-    def solve(self, problem: QuadraticProgram | None = None) -> tuple[QPSolution, Level]:
+    def solve(self, problem: QuadraticProgram | None = None) -> CycleSolution:
         """Solve the cycle's QP with the fallbacks of DESIGN.md §3.
 
         Order: the nominal QP (bounds after the control horizon soft); with task scaling, the
@@ -255,52 +257,68 @@ class PredictiveController(Controller):
         (:attr:`Level.SOFT_STATE`); without it, the nominal QP with every state bound soft; then
         the task as a penalty (:attr:`Level.TASK_RELAXED`); last, every state bound soft and no
         task term (also :attr:`Level.TASK_RELAXED`), which leads a state outside its bounds back.
+        Each fallback QP is built only when the one before it failed.
 
         Returns:
-            The accepted solution and its level. For the scaled levels ``x`` holds
-            ``[u; s]`` (``n c + c`` entries). If every attempt failed the solution has
-            ``x = None`` and the level is :attr:`Level.FAULT`.
+            The accepted solution, its level and the number of QPs solved. For the scaled
+            levels ``x`` holds ``[u; s]`` (``n c + c`` entries). If every attempt failed the
+            solution has ``x = None`` and the level is :attr:`Level.FAULT`.
         """
         problem = self.problem if problem is None else problem
         # H and the bound rows of self.problem are built once: the backend need not compare them.
         self._solver.assume_constant_rows(problem.n_eq if problem is self.problem else None)
         solution = self._solver.solve(problem)
         if solution.found and _meets_equalities(problem, solution.x):
-            return solution, Level.SOFT_TAIL if solution.status == "soft" else Level.NOMINAL
-        attempts: list[tuple[QuadraticProgram, QPSolver, Level]] = []
+            level = Level.SOFT_TAIL if solution.status == "soft" else Level.NOMINAL
+            return CycleSolution(solution, level, 1)
+        iterations, solve_time, solves = solution.iterations, solution.solve_time, 1
+        for build, solver, level in self._fallbacks(problem):
+            candidate = build()
+            solution = solver.solve(candidate)
+            solves += 1
+            iterations += solution.iterations
+            solve_time += solution.solve_time
+            solution.iterations, solution.solve_time = iterations, solve_time
+            if solution.found and _meets_equalities(candidate, solution.x):
+                return CycleSolution(solution, level, solves)
+        return CycleSolution(solution, Level.FAULT, solves)
+
+    def _fallbacks(
+        self, problem: QuadraticProgram
+    ) -> list[tuple[Callable[[], QuadraticProgram], QPSolver, Level]]:
+        """The fallback QPs of :meth:`solve`, in order, as builders (built only when reached)."""
+        soft_state = self._all_soft
+        attempts: list[tuple[Callable[[], QuadraticProgram], QPSolver, Level]] = []
         if self.config.task_scaling:
-            durations = self.model.grid.control_durations
-            for soft, level in ((problem.soft, Level.SCALED), (self._all_soft, Level.SOFT_STATE)):
-                scaled = scaled_problem(
-                    problem, self._feedforward, durations, soft, self.config.scaling_weights
+            durations, weights = self.model.grid.control_durations, self.config.scaling_weights
+            for soft, level in ((problem.soft, Level.SCALED), (soft_state, Level.SOFT_STATE)):
+                attempts.append(
+                    (
+                        partial(
+                            scaled_problem, problem, self._feedforward, durations, soft, weights
+                        ),
+                        self._scaling_solver,
+                        level,
+                    )
                 )
-                attempts.append((scaled, self._scaling_solver, level))
         else:
-            relaxed = QuadraticProgram(
-                problem.H, problem.g, problem.A, problem.lower, problem.upper, problem.lb,
-                problem.ub, problem.n_eq, self._all_soft,
-            )  # fmt: skip
-            attempts.append((relaxed, self._fallback_solver, Level.SOFT_STATE))
-        attempts.append((self._task_penalised(problem), self._fallback_solver, Level.TASK_RELAXED))
+            attempts.append(
+                (partial(_with_soft, problem, soft_state), self._fallback_solver, Level.SOFT_STATE)
+            )
+        attempts.append(
+            (partial(self._task_penalised, problem), self._fallback_solver, Level.TASK_RELAXED)
+        )
         # Last: every state bound soft, no task term (back inside the bounds). Once the state
         # is outside a bound (after a SOFT_STATE cycle) any hard state row is infeasible:
         # without this the arm brakes to rest outside the bound and every later cycle FAULTs.
         attempts.append(
             (
-                self._task_penalised(problem, self._all_soft[problem.n_eq :], 0.0),
+                partial(self._task_penalised, problem, soft_state[problem.n_eq :], 0.0),
                 self._fallback_solver,
                 Level.TASK_RELAXED,
             )
         )
-        iterations, solve_time = solution.iterations, solution.solve_time
-        for candidate, solver, level in attempts:
-            solution = solver.solve(candidate)
-            iterations += solution.iterations
-            solve_time += solution.solve_time
-            solution.iterations, solution.solve_time = iterations, solve_time
-            if solution.found and _meets_equalities(candidate, solution.x):
-                return solution, level
-        return solution, Level.FAULT
+        return attempts
 
     def _task_penalised(
         self, problem: QuadraticProgram, soft: np.ndarray | None = None, rho: float | None = None
@@ -334,27 +352,37 @@ class PredictiveController(Controller):
             return self._fault("state measurement contains NaN or inf", start)
         self._load_state(state)
         iterations, solve_time, solves, scaling = 0, 0.0, 0, 1.0
-        for _ in range(1 + self.config.relinearize):
+        for sweep in range(1 + self.config.relinearize):
             self._write_task_rows(state, t)
             n_eq = self.problem.n_eq
-            if not (np.isfinite(self.problem.A[:n_eq]).all()
-                    and np.isfinite(self.problem.upper[:n_eq]).all()):  # fmt: skip
-                return self._fault("kinematics returned NaN or inf", start)
+            if not (
+                np.isfinite(self.problem.A[:n_eq]).all()
+                and np.isfinite(self.problem.upper[:n_eq]).all()
+            ):
+                return self._fault(
+                    "kinematics returned NaN or inf", start, solve_time, iterations, solves
+                )
             try:
-                solution, level = self.solve()
+                solution, level, count = self.solve()
             except (PredikError, ArithmeticError, RuntimeError, ValueError) as error:
-                return self._fault(f"QP solver raised {error!r}", start)
-            solve_time = solution.solve_time + (solve_time if solves else 0.0)
-            iterations = solution.iterations + (iterations if solves else 0)
-            solves += 1
+                return self._fault(
+                    f"QP solver raised {error!r}", start, solve_time, iterations, solves + 1
+                )
+            solve_time += solution.solve_time
+            iterations += solution.iterations
+            solves += count
             if solution.x is None:
                 return self._fault(
-                    f"QP failed: {solution.status} {solution.raw}", start, solve_time, iterations
+                    f"QP failed: {solution.status} {solution.raw}",
+                    start,
+                    solve_time,
+                    iterations,
+                    solves,
                 )
             nv = self.problem.n_variables
             self.plan[:] = solution.x[:nv].reshape(self._c, self._n)
             scaling = float(np.clip(solution.x[nv], 0.0, 1.0)) if solution.x.size > nv else 1.0
-            if solves <= self.config.relinearize:
+            if sweep < self.config.relinearize:
                 # Re-linearise at the positions the new plan predicts at b_i.
                 self._q_lin[:] = self._L0c @ state.T + self._F0c @ self.plan
         # The solver meets the box to its tolerance (1e-6); the applied command meets it exactly.
@@ -372,9 +400,15 @@ class PredictiveController(Controller):
         self._scaling = scaling
         total = time.perf_counter() - start
         return StepResult(
-            command, level, solution.status, iterations, solves, total - solve_time, solve_time,
+            command,
+            level,
+            solution.status,
+            iterations,
+            solves,
+            total - solve_time,
+            solve_time,
             time_scaling=rate,
-        )  # fmt: skip
+        )
 
     def _fault(
         self,
@@ -405,6 +439,35 @@ class PredictiveController(Controller):
     def predicted(self, derivative: int = 0) -> FloatArray:
         """Predicted q^(d) of the last accepted plan from the last state, shape ``(p, n)``."""
         return self.model.predict(self._z[: self._n * self.order], self.plan.ravel(), derivative)
+
+
+class CycleSolution(NamedTuple):
+    """What :meth:`PredictiveController.solve` returns.
+
+    Attributes:
+        solution: The accepted solution (``x`` None if every attempt failed).
+        level: How the cycle was solved.
+        solves: QPs solved in the cycle (1 when the nominal QP was accepted).
+    """
+
+    solution: QPSolution
+    level: Level
+    solves: int
+
+
+def _with_soft(problem: QuadraticProgram, soft: np.ndarray) -> QuadraticProgram:
+    """``problem`` (its arrays shared) with another soft mask."""
+    return QuadraticProgram(
+        problem.H,
+        problem.g,
+        problem.A,
+        problem.lower,
+        problem.upper,
+        problem.lb,
+        problem.ub,
+        problem.n_eq,
+        soft,
+    )
 
 
 def _meets_equalities(problem: QuadraticProgram, x: FloatArray | None) -> bool:

@@ -53,9 +53,16 @@ def expand_soft_rows(
     ns = soft.size
     if ns == 0:
         return SoftRows(
-            problem.H, problem.g, problem.A, problem.lower, problem.upper, problem.lb,
-            problem.ub, problem.n_eq, nx,
-        )  # fmt: skip
+            problem.H,
+            problem.g,
+            problem.A,
+            problem.lower,
+            problem.upper,
+            problem.lb,
+            problem.ub,
+            problem.n_eq,
+            nx,
+        )
     nv = nx + 2 * ns
     H = np.zeros((nv, nv))
     H[:nx, :nx] = problem.H
