@@ -209,3 +209,20 @@ def test_negative_prediction_instant_for_at() -> None:
     model = PredictionModel(1, 1, TimeGrid.table1())
     with pytest.raises(InvalidInputError, match=exact("times must be non-negative, got -0.1")):
         model.at([-0.1, 0.2], 0)
+
+
+def test_control_steps_beyond_the_prediction_horizon_are_refused() -> None:
+    from predik import TimeGrid
+
+    with pytest.raises(InvalidInputError, match=r"control_ends\[-1\] = 0\.5 s lies beyond"):
+        TimeGrid(1e-3, [1e-3, 0.5], [1e-3, 0.2])
+
+
+def test_a_cost_that_leaves_inputs_free_is_refused() -> None:
+    from predik import InputEffort, PredictiveConfig, PredictiveController, get_builtin
+
+    scenario = get_builtin("paper-planar4")
+    with pytest.raises(InvalidInputError, match="positive definite Hessian"):
+        PredictiveController(
+            scenario.task, scenario.bounds, PredictiveConfig(cost=InputEffort(0.0))
+        )

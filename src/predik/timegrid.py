@@ -49,6 +49,11 @@ class TimeGrid:
         taus = as_increasing("prediction_times", self.prediction_times)
         if self.tail not in TAILS:
             raise InvalidInputError(f"tail must be one of {TAILS}, got {self.tail!r}")
+        if ends[-1] > taus[-1] * (1.0 + 1e-12):
+            raise InvalidInputError(
+                f"control_ends[-1] = {float(ends[-1])!r} s lies beyond the last prediction instant "
+                f"{float(taus[-1])!r} s: the inputs after it would influence no prediction"
+            )
         if ends[0] < sample_time * (1.0 - 1e-12):
             raise InvalidInputError(
                 f"control_ends[0] = {ends[0]} s is shorter than sample_time = {sample_time!r} s:"

@@ -125,6 +125,13 @@ class PredictiveController(Controller):
         self._n, self._c, self._m = n, c, m
         # Constant parts: cost, bound rows, input box.
         cost = self.config.cost.build(model, bounds)
+        try:
+            np.linalg.cholesky(cost.H)
+        except np.linalg.LinAlgError as error:
+            raise InvalidInputError(
+                f"the cost {self.config.cost!r} must make every input count (a positive definite "
+                "Hessian); add an input term, e.g. + InputEffort(5e-3)"
+            ) from error
         self._N, self._g0 = cost.N, cost.g0
         blocks = state_bound_rows(
             model, bounds, soft_beyond_control_horizon=self.config.soft_beyond_control_horizon
