@@ -170,3 +170,39 @@ def test_readme_shows_the_example_file() -> None:
     block = readme.split("```toml\n", 1)[1].split("```", 1)[0]
     lines = [line for line in EXAMPLE.read_text(encoding="utf-8").splitlines() if line]
     assert [line for line in block.splitlines() if line] == lines[1:]  # minus the file's comment
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (
+            "[bounds]\nvelocity = [1, 2]\n",
+            r"\[bounds\] velocity must have shape \(3,\), got \(2,\)",
+        ),
+        ("[bounds]\nvelocity = true\n", r"\[bounds\] velocity must be a number or a list of 3"),
+        ('[controller]\nsample_time = "fast"\n', r"sample_time in \[controller\] must be a number"),
+        ("[controller]\norder = 2.9\n", r"order in \[controller\] must be an integer, got 2\.9"),
+        ("[controller]\norder = true\n", r"order in \[controller\] must be an integer, got True"),
+        ("[controller]\nrelinearize = true\n", r"relinearize in \[controller\] must be an integer"),
+        ("[controller]\nrate_limit = 1\n", r"rate_limit in \[controller\] must be true or false"),
+        ('[controller]\nsolver_settings = "x"\n', r"\[solver_settings\] must be a table"),
+        (
+            '[controller]\ncost = "minimum-effort"\ninput_weight = 0.5\n',
+            r"input_weight in \[controller\] applies to cost = 'joint-range' only",
+        ),
+        (
+            "[controller]\ngrid = { n_control = 2.5, factor = 2.0 }\n",
+            r"n_control in \[controller.grid\] must be an integer, got 2\.5",
+        ),
+        ("[initial]\nq = [0.1, 0.2]\n", r"\[initial\] q must have shape \(3,\), got \(2,\)"),
+    ],
+)
+def test_values_of_the_wrong_type_are_named(tmp_path: Path, extra: str, message: str) -> None:
+    with pytest.raises(ScenarioError, match=message):
+        load_scenario(write(tmp_path, MINIMAL + extra))
+
+
+def test_duration_of_the_wrong_type_is_named(tmp_path: Path) -> None:
+    text = MINIMAL.replace("duration = 1.0", "duration = [1]")
+    with pytest.raises(ScenarioError, match=r"duration in \[task\] must be a number, got \[1\]"):
+        load_scenario(write(tmp_path, text))

@@ -30,6 +30,7 @@ from ..tasks.reference import CartesianReference
 from ..tasks.task import PositionTask, Task
 from ..tasks.timing import Quintic, TimingLaw, Trapezoidal
 from ..timegrid import TimeGrid
+from ..validation import as_float_array
 from .builtin import builtin_scenarios, get_builtin
 from .scenario import Scenario
 
@@ -72,6 +73,54 @@ def require(table: Mapping[str, Any], key: str, where: str) -> Any:
     if key not in table:
         raise ScenarioError(f"{where} needs the key {key!r}")
     return table[key]
+
+
+def number(table: Mapping[str, Any], key: str, where: str, default: float | None = None) -> float:
+    """``table[key]`` as a float; a bool, a string or a missing required key is an error."""
+    value = table.get(key, default)
+    if value is None:
+        raise ScenarioError(f"{where} needs the key {key!r}")
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ScenarioError(f"{key} in {where} must be a number, got {value!r}")
+    return float(value)
+
+
+def integer(table: Mapping[str, Any], key: str, where: str, default: int | None = None) -> int:
+    """``table[key]`` as an int; a float (2.9), a bool or a string is an error."""
+    value = table.get(key, default)
+    if value is None:
+        raise ScenarioError(f"{where} needs the key {key!r}")
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise ScenarioError(f"{key} in {where} must be an integer, got {value!r}")
+    return value
+
+
+def flag(table: Mapping[str, Any], key: str, where: str, default: bool) -> bool:
+    """``table[key]`` as a bool (true / false only)."""
+    value = table.get(key, default)
+    if not isinstance(value, bool):
+        raise ScenarioError(f"{key} in {where} must be true or false, got {value!r}")
+    return value
+
+
+def text(table: Mapping[str, Any], key: str, where: str, default: str) -> str:
+    """``table[key]`` as a string."""
+    value = table.get(key, default)
+    if not isinstance(value, str):
+        raise ScenarioError(f"{key} in {where} must be a string, got {value!r}")
+    return value
+
+
+def per_joint(value: Any, n: int, name: str) -> np.ndarray:
+    """A scalar (for every joint) or a list of n numbers; ±inf allowed."""
+    if isinstance(value, bool | str):
+        raise ScenarioError(f"{name} must be a number or a list of {n} numbers, got {value!r}")
+    if isinstance(value, int | float):
+        return np.full(n, float(value))
+    try:
+        return as_float_array(name, value, (n,), allow_inf=True)
+    except InvalidInputError as error:
+        raise ScenarioError(f"{error} (one value per joint, or a single number)") from error
 
 
 def load_scenario(name_or_path: str | FilePath) -> Scenario:
@@ -172,12 +221,13 @@ def _build_bounds(table: Table, n: int, defaults: JointBounds | None) -> JointBo
         if name in table:
             if f"{name}_min" in table or f"{name}_max" in table:
                 raise ScenarioError(f"[bounds] gives {name!r} together with {name}_min/_max")
-            limit = np.broadcast_to(np.asarray(table[name], dtype=float), (n,))
+            limit = per_joint(table[name], n, f"[bounds] {name}")
             lo, hi = -limit, limit
-        lo = table.get(f"{name}_min", lo)
-        hi = table.get(f"{name}_max", hi)
-        values[f"{name}_min"] = np.broadcast_to(np.asarray(lo, dtype=float), (n,)).copy()
-        values[f"{name}_max"] = np.broadcast_to(np.asarray(hi, dtype=float), (n,)).copy()
+        if f"{name}_min" in table:
+            lo = per_joint(table[f"{name}_min"], n, f"[bounds] {name}_min")
+        if f"{name}_max" in table:
+            hi = per_joint(table[f"{name}_max"], n, f"[bounds] {name}_max")
+        values[f"{name}_min"], values[f"{name}_max"] = lo, hi
     return JointBounds(**values)
 
 
@@ -208,10 +258,10 @@ def build_path(table: Table, where: str = "[task]") -> Path:
 
 def build_timing(table: Table, where: str = "[task]") -> TimingLaw:
     """The timing law of a task table: ``timing = "trapezoidal" | "quintic"``."""
-    kind = str(table.get("timing", "trapezoidal"))
-    duration = float(require(table, "duration", where))
+    kind = text(table, "timing", where, "trapezoidal")
+    duration = number(table, "duration", where)
     if kind == "trapezoidal":
-        return Trapezoidal(duration, float(table.get("acceleration_time", duration / 6.0)))
+        return Trapezoidal(duration, number(table, "acceleration_time", where, duration / 6.0))
     if kind == "quintic":
         if "acceleration_time" in table:
             raise ScenarioError(f"acceleration_time in {where} applies to 'trapezoidal' only")
@@ -281,9 +331,10 @@ def _build_grid(value: Any, sample_time: float, tail: Any) -> TimeGrid:
             f"[controller] grid must be 'table1', 'doubling' or a table, got {value!r}"
         )
     check_keys(value, _GRID_KEYS, "[controller.grid]")
+    where = "[controller.grid]"
     if "factor" in value:
-        n_control = int(require(value, "n_control", "[controller.grid]"))
-        return TimeGrid.growing(sample_time, n_control, float(value["factor"]), tail)
+        n_control = integer(value, "n_control", where)
+        return TimeGrid.growing(sample_time, n_control, number(value, "factor", where), tail)
     if "prediction_times" in value:
         if "step_starts" in value:
             return TimeGrid.from_step_starts(
@@ -297,40 +348,51 @@ def _build_grid(value: Any, sample_time: float, tail: Any) -> TimeGrid:
         )
     return TimeGrid.geometric(
         sample_time,
-        int(require(value, "n_control", "[controller.grid]")),
-        int(require(value, "n_prediction", "[controller.grid]")),
-        float(require(value, "prediction_horizon", "[controller.grid]")),
-        value.get("control_horizon"),
+        integer(value, "n_control", where),
+        integer(value, "n_prediction", where),
+        number(value, "prediction_horizon", where),
+        number(value, "control_horizon", where) if "control_horizon" in value else None,
         tail,
     )
 
 
-def _build_cost(name: str, input_weight: float, range_weight: Any) -> Cost:
+def _build_cost(table: Table) -> Cost:
+    where = "[controller]"
+    name = text(table, "cost", where, "joint-range")
     if name == "joint-range":
-        return JointRangeAvailability(W=range_weight) + InputEffort(input_weight)
+        weight = number(table, "input_weight", where, 5e-3)
+        return JointRangeAvailability(W=table.get("range_weight")) + InputEffort(weight)
     if name == "minimum-effort":
+        for key in ("input_weight", "range_weight"):
+            if key in table:
+                raise ScenarioError(f"{key} in {where} applies to cost = 'joint-range' only")
         return MinimumEffort()
     raise ScenarioError(f"unknown cost {name!r}; available: joint-range, minimum-effort")
 
 
+_PARSERS: dict[str, Callable[[Table, str, str], Any]] = {
+    "clik_gain": lambda t, k, w: number(t, k, w),
+    "relinearize": lambda t, k, w: integer(t, k, w),
+    "rate_limit": lambda t, k, w: flag(t, k, w, False),
+    "soft_beyond_control_horizon": lambda t, k, w: flag(t, k, w, True),
+    "solver": lambda t, k, w: text(t, k, w, "daqp"),
+    "solver_settings": lambda t, k, w: dict(_table(t, k)),
+    "start_tolerance": lambda t, k, w: number(t, k, w),
+}
+
+
 def _build_controller(table: Table, n: int) -> PredictiveConfig:
     check_keys(table, _CONTROLLER_KEYS, "[controller]")
-    sample_time = float(table.get("sample_time", 1e-3))
-    tail = table.get("tail", "zero")
+    where = "[controller]"
+    sample_time = number(table, "sample_time", where, 1e-3)
+    tail = text(table, "tail", where, "zero")
     config = PredictiveConfig(
-        order=int(table.get("order", 2)),
+        order=integer(table, "order", where, 2),
         grid=_build_grid(table.get("grid"), sample_time, tail),
-        cost=_build_cost(
-            str(table.get("cost", "joint-range")),
-            float(table.get("input_weight", 5e-3)),
-            table.get("range_weight"),
-        ),
+        cost=_build_cost(table),
     )
-    simple = {key: table[key] for key in _PASSED_THROUGH if key in table}
-    try:
-        return replace(config, **simple)
-    except TypeError as error:
-        raise ScenarioError(f"invalid [controller] value: {error}") from error
+    simple = {key: _PARSERS[key](table, key, where) for key in _PASSED_THROUGH if key in table}
+    return replace(config, **simple)
 
 
 def _initial_configuration(
@@ -338,7 +400,10 @@ def _initial_configuration(
 ) -> np.ndarray:
     check_keys(table, ("q",), "[initial]")
     if "q" in table:
-        return np.asarray(table["q"], dtype=float)
+        try:
+            return as_float_array("[initial] q", table["q"], (robot.n_joints,))
+        except InvalidInputError as error:
+            raise ScenarioError(str(error)) from error
     finder = getattr(task, "initial_configuration", None)
     if callable(finder):
         return np.asarray(finder(bounds), dtype=float)
