@@ -13,7 +13,7 @@ from predik.plots.timeseries import time_scaling_figure
 out = Path(sys.argv[1] if len(sys.argv) > 1 else "fast-circle")
 scenario = predik.get_builtin("paper-planar4")
 runs = []
-for duration, order in ((1.0, 1), (0.5, 2)):
+for duration, order in ((1.0, 1), (1.0, 2), (0.5, 2)):
     reference = predik.CartesianReference(
         predik.Circle([0.0, 2.0], 1.0), predik.Trapezoidal(duration, duration / 6)
     )
@@ -30,6 +30,6 @@ for duration, order in ((1.0, 1), (0.5, 2)):
     runs.append((f"circle in {duration} s, k = {order}", result, task))
 
 out.mkdir(parents=True, exist_ok=True)
-figure, _ = time_scaling_figure(runs, "the paper's circle 3x and 6x too fast")
+figure, _ = time_scaling_figure(runs, "the paper's circle 3x and 6x too fast (task scaling)")
 figure.savefig(out / "time_scaling.png", dpi=120)
 print(f"written {out / 'time_scaling.png'}")

@@ -25,7 +25,7 @@ import click
     "--cpu",
     type=click.IntRange(min=0),
     default=None,
-    help="Pin the process to this core (Linux); also set OPENBLAS_NUM_THREADS=1.",
+    help="Pin the process to this core (Linux). Set OPENBLAS_NUM_THREADS=1 in the environment too.",
 )
 def bench(json_path: str, mode: str | None, cpu: int | None) -> None:
     """Time whole cycles (paper-planar4, panda-circle vs pink), compare QP solvers, sweep sizes."""
