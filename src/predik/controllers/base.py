@@ -139,10 +139,12 @@ class Controller(ABC):
     ) -> StepResult:
         """A FAULT cycle: the :func:`braking_command` from the last valid state.
 
-        The last valid state (a measurement, moved one sample ahead by the command that
-        followed it) is then moved ahead by the braking command too, so that a run of faulty
-        cycles keeps braking from where the joints are predicted to be, never from a stale
-        velocity (which would keep decelerating through zero and out of the bounds).
+        It brakes from the cycle's measurement when that was valid (the solver or the
+        kinematics failed), else from the last valid state moved one sample ahead by the
+        command that followed it; either way the state is then moved ahead by the braking
+        command, so that a run of faulty cycles keeps braking from where the joints are
+        predicted to be, never from a stale velocity (which would keep decelerating through
+        zero and out of the bounds).
 
         Args:
             reason: What went wrong (the cycle's status).

@@ -285,6 +285,7 @@ class LocalQPController(Controller):
         start, state = self._begin_cycle(xi)
         if state is None:
             return self._fault("state measurement contains NaN or inf", start)
+        self._last_state = state  # a failure this cycle brakes from the measurement
         try:
             self.problem = self.build(state, t)
         except InvalidInputError as error:  # NaN or inf from the kinematics or the reference

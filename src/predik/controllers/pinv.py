@@ -108,6 +108,7 @@ class PseudoInverseController(Controller):
         start, state = self._begin_cycle(xi)
         if state is None:
             return self._brake("state measurement contains NaN or inf", start)
+        self._last_state = state  # a failure this cycle brakes from the measurement
         q = state[:, 0]
         raw = self.unsaturated(q, t)
         if not np.isfinite(raw).all():

@@ -357,6 +357,7 @@ class PredictiveController(Controller):
         start, state = self._begin_cycle(xi)
         if state is None:
             return self._fault("state measurement contains NaN or inf", start)
+        self._last_state = state  # a failure this cycle brakes from the measurement
         self._load_state(state)
         iterations, solve_time, solves, scaling = 0, 0.0, 0, 1.0
         for sweep in range(1 + self.config.relinearize):
