@@ -155,9 +155,7 @@ class Controller(ABC):
             solves: QP solves this cycle.
         """
         state = (
-            np.zeros((self.n_joints, self.order))
-            if self._last_state is None
-            else self._last_state
+            np.zeros((self.n_joints, self.order)) if self._last_state is None else self._last_state
         )
         command = braking_command(state, self.bounds, self.order, self.sample_time, previous)
         self._remember(state, command)
