@@ -206,3 +206,11 @@ def test_duration_of_the_wrong_type_is_named(tmp_path: Path) -> None:
     text = MINIMAL.replace("duration = 1.0", "duration = [1]")
     with pytest.raises(ScenarioError, match=r"duration in \[task\] must be a number, got \[1\]"):
         load_scenario(write(tmp_path, text))
+
+
+def test_a_builtin_of_a_missing_extra_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
+    from predik.scenarios import builtin
+
+    monkeypatch.setattr(builtin, "_BUILTINS", {"paper-planar4": builtin._BUILTINS["paper-planar4"]})
+    with pytest.raises(ScenarioError, match=r"needs the \[robots\] extra: pip install"):
+        load_scenario("panda-circle")

@@ -20,6 +20,8 @@ from ..timegrid import TimeGrid
 from .scenario import Scenario
 
 _BUILTINS: dict[str, tuple[str, Callable[[], Scenario]]] = {}
+# Built-ins registered by optional modules, and the extra that brings each.
+_NEEDS_EXTRA = {"panda-circle": "robots", "ur5-line": "robots"}
 
 
 def register_scenario(name: str, description: str, factory: Callable[[], Scenario]) -> None:
@@ -38,6 +40,11 @@ def get_builtin(name: str) -> Scenario:
     Raises:
         ScenarioError: If there is no such built-in.
     """
+    if name not in _BUILTINS and name in _NEEDS_EXTRA:
+        extra = _NEEDS_EXTRA[name]
+        raise ScenarioError(
+            f"scenario {name!r} needs the [{extra}] extra: pip install \"predik[{extra}]\""
+        )
     if name not in _BUILTINS:
         raise ScenarioError(
             f"unknown scenario {name!r}; built-in scenarios: {', '.join(sorted(_BUILTINS))} "
