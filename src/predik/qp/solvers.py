@@ -128,7 +128,12 @@ class DaqpSolver(QPSolver):
     def solve(self, problem: QuadraticProgram) -> QPSolution:
         """Set up (first call, or a new structure) or update, then solve."""
         start = time.perf_counter()
-        signature = (problem.n_variables, problem.A.shape[0], problem.n_eq, problem.soft.tobytes())
+        promised = self._constant_from is not None and problem is self._loaded
+        signature = (
+            self._signature
+            if promised
+            else (problem.n_variables, problem.A.shape[0], problem.n_eq, problem.soft.tobytes())
+        )
         try:
             if signature != self._signature or self._model is None:
                 flag = self._setup(problem)
@@ -181,12 +186,13 @@ class DaqpSolver(QPSolver):
     def _update(self, problem: QuadraticProgram) -> None:
         """Pass DAQP the new gradient, bounds and (only where A changed) LDP rows."""
         if self._constant_from is not None and problem is self._loaded:  # promised unchanged
+            # Only the rows before ``start`` (the task rows) may have changed; they change every
+            # cycle, so they are transformed without comparing them first.
             start, nv = self._constant_from, problem.n_variables
-            changed = start > 0 and not np.array_equal(problem.A[:start], self._A[:start])
-            if changed:
-                self._A[:start] = problem.A[:start]
+            if start > 0:
+                self._A[:start] = problem.A[:start]  # self._A mirrors the rows M holds
                 np.matmul(self._A[:start], self._Rinv, out=self._M[nv : nv + start])
-            self._send(problem, changed)
+            self._send(problem, start > 0)
             return
         if not np.array_equal(problem.H, self._H):
             self._H[:] = problem.H
