@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import partial
 from typing import Any, NamedTuple
 
@@ -310,7 +310,11 @@ class PredictiveController(Controller):
                 )
         else:
             attempts.append(
-                (partial(_with_soft, problem, soft_state), self._fallback_solver, Level.SOFT_STATE)
+                (
+                    partial(replace, problem, soft=soft_state),
+                    self._fallback_solver,
+                    Level.SOFT_STATE,
+                )
             )
         attempts.append(
             (partial(self._task_penalised, problem), self._fallback_solver, Level.TASK_RELAXED)
@@ -461,21 +465,6 @@ class CycleSolution(NamedTuple):
     solution: QPSolution
     level: Level
     solves: int
-
-
-def _with_soft(problem: QuadraticProgram, soft: np.ndarray) -> QuadraticProgram:
-    """``problem`` (its arrays shared) with another soft mask."""
-    return QuadraticProgram(
-        problem.H,
-        problem.g,
-        problem.A,
-        problem.lower,
-        problem.upper,
-        problem.lb,
-        problem.ub,
-        problem.n_eq,
-        soft,
-    )
 
 
 def _meets_equalities(problem: QuadraticProgram, x: FloatArray | None) -> bool:
