@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -10,7 +9,7 @@ import numpy as np
 from predik.controllers.predictive import PredictiveController
 from predik.qp.problem import QuadraticProgram
 from predik.scenarios.builtin import get_builtin
-from predik.simulation.plant import IntegratorPlant
+from predik.simulation import simulate
 
 
 @dataclass
@@ -21,7 +20,6 @@ class CycleRun:
     cycle_time: np.ndarray  # [s], one per cycle: the whole step() (build + solve + shift)
     solve_time: np.ndarray  # [s], the QP backend's share of each cycle
     levels: np.ndarray
-    statuses: list[str] = field(default_factory=list)
     problems: list[QuadraticProgram] = field(default_factory=list)
     problem_cycles: list[int] = field(default_factory=list)
     problem_statuses: list[str] = field(default_factory=list)
@@ -41,34 +39,40 @@ def run_cycle(
     scenario: str = "paper-planar4",
     controller: str = "predictive",
 ) -> CycleRun:
-    """Closed loop of the whole task; keep a copy of the QP of every ``keep_every``-th cycle.
+    """Closed loop of the whole task (``predik.simulate``, which times every ``step()``); keep
+    a copy of the QP of every ``keep_every``-th cycle of a predictive controller.
 
     The plant is the integrator chain of the controller's order (1 for pink, whatever the
     requested order).
     """
     sc = get_builtin(scenario)
     ctrl = sc.make_controller(controller, order)
-    k, n, T = ctrl.order, sc.bounds.n_joints, sc.sample_time
-    cycles = round(sc.task.duration / T)
-    plant = IntegratorPlant(k, n, T)
-    xi = sc.initial_state(k)
-    ctrl.reset(xi)
-    keep = keep_every and isinstance(ctrl, PredictiveController)
-    run = CycleRun(
-        sc.name, controller, k, np.empty(cycles), np.empty(cycles), np.empty(cycles, int)
+    kept: list[tuple[int, QuadraticProgram]] = []
+
+    def keep(done: int, total: int) -> None:
+        # Called after cycle done - 1: step() left that cycle's QP in ctrl.problem.
+        if done % keep_every == 0:
+            kept.append((done - 1, ctrl.problem.copy()))
+
+    keeping = keep_every and isinstance(ctrl, PredictiveController)
+    result = simulate(
+        ctrl,
+        sc.initial_state(ctrl.order),
+        scenario=sc.name,
+        progress=keep if keeping else None,
+        progress_every=keep_every or 1,
     )
-    for i in range(cycles):
-        t = i * T
-        start = time.perf_counter()
-        result = ctrl.step(xi, t)
-        run.cycle_time[i] = time.perf_counter() - start
-        run.solve_time[i] = result.solve_time
-        run.levels[i] = int(result.level)
-        run.statuses.append(result.status)
-        if keep and i % keep_every == 0:
-            # step() leaves the cycle's QP in ctrl.problem (the task rows of the accepted pass).
-            run.problems.append(ctrl.problem.copy())
-            run.problem_cycles.append(i)
-            run.problem_statuses.append(result.status if result.level == 0 else "fallback")
-        xi = plant.advance(xi, result.command)
-    return run
+    log = result.log
+    levels = np.asarray(log.level, dtype=int)
+    return CycleRun(
+        sc.name,
+        controller,
+        ctrl.order,
+        log.cycle_time,
+        log.solve_time,
+        levels,
+        problems=[problem for _, problem in kept],
+        problem_cycles=[cycle for cycle, _ in kept],
+        # NOMINAL cycles are the ones DAQP solved "optimal" with every hard row.
+        problem_statuses=["optimal" if levels[c] == 0 else "fallback" for c, _ in kept],
+    )

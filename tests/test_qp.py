@@ -227,3 +227,26 @@ def test_unknown_solver() -> None:
     assert "daqp" in available_solvers()
     with pytest.raises(InvalidInputError, match=re.escape("unknown QP solver 'cplex'; available:")):
         make_solver("cplex")
+
+
+def test_daqp_reports_a_zero_equality_row_with_a_nonzero_right_hand_side_infeasible() -> None:
+    """0·x = 0.3 has no solution. Set up with a regular row, then updated to a zero row (what a
+    singular Jacobian row does in the controller), DAQP itself returns "optimal" with an x that
+    misses both equalities; the backend must say infeasible."""
+    from predik.qp import DaqpSolver, QuadraticProgram
+
+    problem = QuadraticProgram.from_matrices(
+        np.eye(3),
+        np.ones(3),
+        A_eq=[[1.0, 1.0, 0.0], [1.0, -1.0, 0.0]],
+        b_eq=[0.5, 0.1],
+        lb=-np.ones(3),
+        ub=np.ones(3),
+    )
+    solver = DaqpSolver()
+    np.testing.assert_allclose(solver.solve(problem).x, [0.3, 0.2, -1.0], atol=1e-9)
+    problem.A[1] = 0.0
+    problem.lower[1] = problem.upper[1] = 0.3
+    solution = solver.solve(problem)
+    assert solution.status == "infeasible"
+    assert solution.x is None

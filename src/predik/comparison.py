@@ -253,10 +253,9 @@ def write_comparison(comparison: Comparison, out: str | Path) -> list[Path]:
     Returns:
         The paths written.
     """
-    import matplotlib.pyplot as plt
-
     from .plots.arm import arm_figure
     from .plots.comparison import profile_comparison_figure, task_error_comparison_figure
+    from .plots.files import save_figures
 
     folder = Path(out)
     folder.mkdir(parents=True, exist_ok=True)
@@ -308,12 +307,7 @@ def write_comparison(comparison: Comparison, out: str | Path) -> list[Path]:
             )[0],
         )
     )
-    for name, fig in figures:
-        path = folder / name
-        fig.savefig(path, dpi=130)
-        plt.close(fig)
-        written.append(path)
-    return written
+    return written + save_figures(figures, folder, dpi=130)
 
 
 def compare(

@@ -20,6 +20,10 @@ from ..scenarios.scenario import Scenario
 
 console = Console(stderr=True)
 
+duration_option = click.option(
+    "--duration", type=float, default=None, help="Simulated time [s] (default: the task's)."
+)
+
 
 def stdout_console() -> Console:
     """Console for results: as wide as the terminal, or 160 columns when redirected."""

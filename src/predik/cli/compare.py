@@ -10,7 +10,7 @@ from rich.progress import BarColumn, Progress, TaskID, TextColumn, TimeElapsedCo
 from ..comparison import DEFAULT_RUNS, paper_claims, run_comparison, write_comparison
 from ..exceptions import PredikError
 from ..scenarios.scenario import peer_baselines
-from .common import console, metrics_table, open_scenario, stdout_console
+from .common import console, duration_option, metrics_table, open_scenario, stdout_console
 
 
 @click.command()
@@ -22,7 +22,7 @@ from .common import console, metrics_table, open_scenario, stdout_console
     required=True,
     help="Folder for metrics.json, metrics.md and the figures (created).",
 )
-@click.option("--duration", type=float, default=None, help="Simulated time [s] (default: task).")
+@duration_option
 def compare(scenario: str, out_dir: str, duration: float | None) -> None:
     """Run predictive and local QP at k = 1 and 2, the pseudo-inverse (and pink) on SCENARIO.
 

@@ -12,6 +12,7 @@ from ..scenarios.scenario import controller_kinds
 from ..simulation.loop import simulate
 from .common import (
     console,
+    duration_option,
     metrics_table,
     open_scenario,
     progress_bar,
@@ -35,7 +36,7 @@ from .common import (
     default=None,
     help="Integrator order k (default: the scenario's).",
 )
-@click.option("--duration", type=float, default=None, help="Simulated time [s] (default: task).")
+@duration_option
 @click.option(
     "--json",
     "json_path",

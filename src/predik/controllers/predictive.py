@@ -275,18 +275,17 @@ class PredictiveController(Controller):
         # H and the bound rows of self.problem are built once: the backend need not compare them.
         self._solver.assume_constant_rows(problem.n_eq if problem is self.problem else None)
         solution = self._solver.solve(problem)
-        if solution.found and _meets_equalities(problem, solution.x):
+        if solution.found:
             level = Level.SOFT_TAIL if solution.status == "soft" else Level.NOMINAL
             return CycleSolution(solution, level, 1)
         iterations, solve_time, solves = solution.iterations, solution.solve_time, 1
         for build, solver, level in self._fallbacks(problem):
-            candidate = build()
-            solution = solver.solve(candidate)
+            solution = solver.solve(build())
             solves += 1
             iterations += solution.iterations
             solve_time += solution.solve_time
             solution.iterations, solution.solve_time = iterations, solve_time
-            if solution.found and _meets_equalities(candidate, solution.x):
+            if solution.found:
                 return CycleSolution(solution, level, solves)
         return CycleSolution(solution, Level.FAULT, solves)
 
@@ -465,18 +464,3 @@ class CycleSolution(NamedTuple):
     solution: QPSolution
     level: Level
     solves: int
-
-
-def _meets_equalities(problem: QuadraticProgram, x: FloatArray | None) -> bool:
-    """True if x meets the equality rows (the task (33)) to 1e-6 relative to their scale.
-
-    DAQP reports an equality row whose left-hand side is zero (a singular Jacobian row, e.g. an
-    arm stretched straight) as met whatever its right-hand side; without this check the cycle
-    passed as NOMINAL with the task silently dropped.
-    """
-    n_eq = problem.n_eq
-    if x is None or n_eq == 0:
-        return x is not None
-    rhs = problem.upper[:n_eq]
-    residual = problem.A[:n_eq] @ x[: problem.n_variables] - rhs
-    return bool(np.abs(residual).max() <= 1e-6 * (1.0 + np.abs(rhs).max()))

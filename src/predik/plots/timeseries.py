@@ -17,6 +17,7 @@ import numpy as np
 
 from ..limits.bounds import DERIVATIVE_NAMES, UNITS
 from ..simulation.metrics import joint_profiles
+from .files import save_figures
 
 if TYPE_CHECKING:
     from ..scenarios.scenario import Scenario
@@ -63,18 +64,10 @@ def task_error_figure(result: RunResult, scenario: Scenario) -> tuple[Any, Any]:
 
 def save_run_figures(result: RunResult, scenario: Scenario, folder: str | Path) -> list[Path]:
     """Write positions.png, velocities.png, accelerations.png and task_error.png."""
-    target = Path(folder)
-    target.mkdir(parents=True, exist_ok=True)
-    paths = []
     names = ("positions.png", "velocities.png", "accelerations.png")
-    figures = [(joint_figure(result, scenario, d)[0], names[d]) for d in range(3)]
-    figures.append((task_error_figure(result, scenario)[0], "task_error.png"))
-    for fig, name in figures:
-        path = target / name
-        fig.savefig(path, dpi=120)
-        plt.close(fig)
-        paths.append(path)
-    return paths
+    figures = [(names[d], joint_figure(result, scenario, d)[0]) for d in range(3)]
+    figures.append(("task_error.png", task_error_figure(result, scenario)[0]))
+    return save_figures(figures, folder)
 
 
 def time_scaling_figure(

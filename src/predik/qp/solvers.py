@@ -153,9 +153,12 @@ class DaqpSolver(QPSolver):
         if status in ("optimal", "soft"):
             solution = self._Rinv @ v  # x = R^{-1} v
             elapsed = time.perf_counter() - start
-            if np.isfinite(solution).all():
+            if not np.isfinite(solution).all():
+                status = "failed"
+            elif _misses_equalities(problem, solution):
+                status = "infeasible"  # e.g. a zero row 0·x = b ≠ 0, which DAQP reports as met
+            else:
                 return QPSolution(solution, status, raw["iterations"], elapsed, float(fval), raw)
-            status = "failed"
         self.reset()
         return QPSolution(
             None, status, raw["iterations"], time.perf_counter() - start, float("nan"), raw
@@ -246,6 +249,21 @@ class DaqpSolver(QPSolver):
     @staticmethod
     def _failure(start: float, raw: dict[str, Any]) -> QPSolution:
         return QPSolution(None, "failed", 0, time.perf_counter() - start, float("nan"), raw)
+
+
+def _misses_equalities(problem: QuadraticProgram, x: FloatArray) -> bool:
+    """True if x misses an equality row by more than 1e-6 relative to the rows' scale.
+
+    DAQP reports an equality row whose left-hand side is zero (in the predictive controller, a
+    singular Jacobian row, e.g. an arm stretched straight) as met whatever its right-hand
+    side; the problem is then infeasible, and must be reported so.
+    """
+    n_eq = problem.n_eq
+    if n_eq == 0:
+        return False
+    rhs = problem.upper[:n_eq]
+    residual = problem.A[:n_eq] @ x - rhs
+    return bool(np.abs(residual).max() > 1e-6 * (1.0 + np.abs(rhs).max()))
 
 
 _SOLVERS: dict[str, type[QPSolver]] = {"daqp": DaqpSolver}

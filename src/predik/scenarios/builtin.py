@@ -43,7 +43,7 @@ def get_builtin(name: str) -> Scenario:
     if name not in _BUILTINS and name in _NEEDS_EXTRA:
         extra = _NEEDS_EXTRA[name]
         raise ScenarioError(
-            f"scenario {name!r} needs the [{extra}] extra: pip install \"predik[{extra}]\""
+            f'scenario {name!r} needs the [{extra}] extra: pip install "predik[{extra}]"'
         )
     if name not in _BUILTINS:
         raise ScenarioError(

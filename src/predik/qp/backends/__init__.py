@@ -11,10 +11,10 @@ from ..solvers import register_solver
 from .osqp import OsqpSolver
 from .proxqp import ProxqpSolver
 from .qpoases import QpoasesSolver
-from .soft import SoftRows, expand_soft_rows
+from .soft import expand_soft_rows
 
 register_solver(QpoasesSolver.name, QpoasesSolver)
 register_solver(OsqpSolver.name, OsqpSolver)
 register_solver(ProxqpSolver.name, ProxqpSolver)
 
-__all__ = ["OsqpSolver", "ProxqpSolver", "QpoasesSolver", "SoftRows", "expand_soft_rows"]
+__all__ = ["OsqpSolver", "ProxqpSolver", "QpoasesSolver", "expand_soft_rows"]

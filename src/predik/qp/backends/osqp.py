@@ -93,7 +93,7 @@ class OsqpSolver(QPSolver):
         iterations = int(result.info.iter)
         raw: dict[str, Any] = {"status": str(result.info.status), "iterations": iterations}
         if status == "optimal" and result.x is not None and np.isfinite(result.x).all():
-            x = np.array(result.x[: qp.n_x], dtype=float)
+            x = np.array(result.x[: problem.n_variables], dtype=float)
             return QPSolution(x, status, iterations, elapsed, problem.objective(x), raw)
         self.reset()
         return QPSolution(None, status, iterations, elapsed, float("nan"), raw)

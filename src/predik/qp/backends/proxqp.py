@@ -78,7 +78,7 @@ class ProxqpSolver(QPSolver):
         raw: dict[str, Any] = {"status": str(info.status), "iterations": iterations}
         x_all = np.array(self._qp.results.x, dtype=float)
         if status == "optimal" and np.isfinite(x_all).all():
-            x = x_all[: qp.n_x]
+            x = x_all[: problem.n_variables]
             return QPSolution(x, status, iterations, elapsed, problem.objective(x), raw)
         self.reset()
         return QPSolution(None, status, iterations, elapsed, float("nan"), raw)

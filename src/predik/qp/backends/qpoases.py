@@ -85,7 +85,7 @@ class QpoasesSolver(QPSolver):
                 np.array(result["lam_x"], dtype=float).ravel(),
                 np.array(result["lam_a"], dtype=float).ravel(),
             )
-            x = x_all[: qp.n_x]
+            x = x_all[: problem.n_variables]
             return QPSolution(x, status, 0, elapsed, problem.objective(x), raw)
         self.reset()
         return QPSolution(None, status, 0, elapsed, float("nan"), raw)

@@ -10,59 +10,24 @@ so the cost is the penalty of the violation). Hard problems pass through unchang
 
 from __future__ import annotations
 
-from typing import NamedTuple
-
 import numpy as np
 
-from ...validation import FloatArray
 from ..problem import QuadraticProgram
-
-
-class SoftRows(NamedTuple):
-    """A QP with every soft row relaxed by two slacks; the first ``n_x`` variables are x.
-
-    Attributes:
-        H: Hessian, ``(nv, nv)``.
-        g: Gradient, ``(nv,)``.
-        A: Rows, equalities first, ``(m, nv)``.
-        lower: Lower row bounds, ``(m,)``.
-        upper: Upper row bounds, ``(m,)``.
-        lb: Variable lower bounds, ``(nv,)``.
-        ub: Variable upper bounds, ``(nv,)``.
-        n_eq: Number of equality rows.
-        n_x: Number of the original variables.
-    """
-
-    H: FloatArray
-    g: FloatArray
-    A: FloatArray
-    lower: FloatArray
-    upper: FloatArray
-    lb: FloatArray
-    ub: FloatArray
-    n_eq: int
-    n_x: int
 
 
 def expand_soft_rows(
     problem: QuadraticProgram, w_soft: float = 10.0, rho_soft: float = 1e-3
-) -> SoftRows:
-    """The QP with slacks on its soft rows (DAQP's default penalty ``w_soft``, ``rho_soft``)."""
+) -> QuadraticProgram:
+    """The QP with slacks on its soft rows (DAQP's default penalty ``w_soft``, ``rho_soft``).
+
+    The variables are ``[x; s⁺; s⁻]``: x is the first ``problem.n_variables`` entries of the
+    solution. Every row of the result is hard; a hard problem is returned unchanged.
+    """
     nx = problem.n_variables
     soft = np.flatnonzero(problem.soft)
     ns = soft.size
     if ns == 0:
-        return SoftRows(
-            problem.H,
-            problem.g,
-            problem.A,
-            problem.lower,
-            problem.upper,
-            problem.lb,
-            problem.ub,
-            problem.n_eq,
-            nx,
-        )
+        return problem
     nv = nx + 2 * ns
     H = np.zeros((nv, nv))
     H[:nx, :nx] = problem.H
@@ -74,4 +39,5 @@ def expand_soft_rows(
     A[soft, nx + ns + np.arange(ns)] = 1.0  # s⁻
     lb = np.concatenate((problem.lb, np.zeros(2 * ns)))
     ub = np.concatenate((problem.ub, np.full(2 * ns, np.inf)))
-    return SoftRows(H, g, A, problem.lower, problem.upper, lb, ub, problem.n_eq, nx)
+    hard = np.zeros(problem.A.shape[0], dtype=bool)
+    return QuadraticProgram(H, g, A, problem.lower, problem.upper, lb, ub, problem.n_eq, hard)
