@@ -34,10 +34,11 @@ def circle_task(
     turns: float = 1.0,
     acceleration_time: float | None = None,
     task_type: type[PositionTask] = PositionTask,
+    arm: PlanarArm = ARM,
 ) -> PositionTask:
     """The circle of centre (0, 2) and radius 1 from (1, 2), trapezoidal law (default T/6)."""
     timing = Trapezoidal(duration, duration / 6 if acceleration_time is None else acceleration_time)
-    return task_type(ARM, CartesianReference(Circle([0.0, 2.0], 1.0, turns=turns), timing))
+    return task_type(arm, CartesianReference(Circle([0.0, 2.0], 1.0, turns=turns), timing))
 
 
 def controller(

@@ -166,7 +166,8 @@ def test_quintic_progress_and_rate_match_the_polynomial() -> None:
 @pytest.mark.parametrize("axes", [None, "y"])
 @pytest.mark.parametrize("sigma", [-0.004, 0.0, 0.2, 1.5, 2.99, 3.2])
 def test_planar_cycle_terms_match_the_closed_form(axes: str | None, sigma: float) -> None:
-    """Error x_d(σ) - f(q0) and ẋ_d(σ + offsets) of the paper's circle, written out."""
+    """Error x_d(σ) - f(q0) and ẋ_d(σ + offsets) of the paper's circle, written out; J(q̂_i)
+    by central differences of the link-by-link forward kinematics."""
     from predik.robots.planar import PlanarArm
     from predik.tasks import CartesianReference, Circle, PositionTask, Trapezoidal
 
@@ -182,13 +183,21 @@ def test_planar_cycle_terms_match_the_closed_form(axes: str | None, sigma: float
         theta = 2 * np.pi * trapezoidal_progress(np.atleast_1d(t), 3.0, 0.5)
         return np.column_stack((np.cos(theta), 2.0 + np.sin(theta)))
 
-    error, feedforward = task.cycle_terms(q0, sigma, offsets)
+    q_lin = q0 + np.linspace(-0.5, 0.7, offsets.size)[:, None] * np.array([1.0, -0.3, 0.8, 0.2])
+    error, feedforward, jacobian = task.cycle_terms(q0, q_lin, sigma, offsets)
     assert error.shape == (len(rows),)
     assert feedforward.shape == (offsets.size, len(rows))
+    assert jacobian.shape == (offsets.size, len(rows), 4)
     np.testing.assert_allclose(error, (circle(sigma)[0] - planar_fk(q0, lengths))[rows], atol=1e-14)
     times, h = sigma + offsets, 1e-6
     velocity = (circle(times + h) - circle(times - h)) / (2 * h)  # central differences
     np.testing.assert_allclose(feedforward, velocity[:, rows], atol=2e-5)
+    for i, q in enumerate(q_lin):
+        columns = [
+            (planar_fk(q + h * e, lengths) - planar_fk(q - h * e, lengths)) / (2 * h)
+            for e in np.eye(4)
+        ]
+        np.testing.assert_allclose(jacobian[i], np.column_stack(columns)[rows], atol=1e-8)
 
 
 def test_cycle_terms_reject_a_clock_that_is_not_finite() -> None:
@@ -198,10 +207,11 @@ def test_cycle_terms_reject_a_clock_that_is_not_finite() -> None:
 
     task = get_builtin("paper-planar4").task
     q0, offsets = np.zeros(4), np.array([0.001])
+    q_lin = q0[None, :]
     with pytest.raises(InvalidInputError, match=re.escape("t contains NaN at index ()")):
-        task.cycle_terms(q0, float("nan"), offsets)
+        task.cycle_terms(q0, q_lin, float("nan"), offsets)
     with pytest.raises(InvalidInputError, match=re.escape("t must be finite, got inf at index ()")):
-        task.cycle_terms(q0, float("inf"), offsets)
+        task.cycle_terms(q0, q_lin, float("inf"), offsets)
 
 
 @pytest.mark.parametrize(
@@ -249,7 +259,23 @@ def test_pose_cycle_terms_match_pinocchio_and_scipy(
 
     linear = [0, 1, 2] if axes is None else [0, 2]
     angular = [0, 1, 2] if rotation_axes is None else [1]
-    error, feedforward = task.cycle_terms(q0, sigma, offsets)
+    q_lin = q0 + np.outer(np.linspace(-0.2, 0.3, offsets.size), np.ones(7))
+    error, feedforward, jacobian = task.cycle_terms(q0, q_lin, sigma, offsets)
+    rows = linear + [3 + i for i in angular]
+
+    def pose_at(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        pin.framesForwardKinematics(robot.model, data, q)
+        frame = data.oMf[robot.frame_id]
+        return np.array(frame.translation), np.array(frame.rotation)
+
+    step = 1e-6
+    for i, q in enumerate(q_lin):  # [ṗ; ω] per joint by central differences of the FK
+        columns = []
+        for e in np.eye(7):
+            (p_plus, R_plus), (p_minus, R_minus) = pose_at(q + step * e), pose_at(q - step * e)
+            omega = Rotation.from_matrix(R_plus @ R_minus.T).as_rotvec()
+            columns.append(np.concatenate((p_plus - p_minus, omega)) / (2 * step))
+        np.testing.assert_allclose(jacobian[i], np.column_stack(columns)[rows], atol=1e-7)
     rotvec = Rotation.from_matrix(rotation_at(sigma) @ R0.T).as_rotvec()
     expected = np.concatenate(((position_at(sigma) - p0)[linear], rotvec[angular]))
     np.testing.assert_allclose(error, expected, atol=1e-12)

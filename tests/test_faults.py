@@ -21,7 +21,7 @@ import paper_setup
 from predik import (
     Controller,
     Level,
-    PositionTask,
+    PlanarArm,
     RunResult,
     StepResult,
     simulate,
@@ -77,12 +77,16 @@ register_solver(NoSolution.name, NoSolution)
 register_solver(Raising.name, Raising)
 
 
-class NanJacobian(PositionTask):
-    """The circle task whose Jacobian is NaN while the switch is on."""
+class NanKinematics(PlanarArm):
+    """The paper's arm, whose Jacobians are NaN while the switch is on (every entry point)."""
 
-    def jacobian(self, q: np.ndarray) -> np.ndarray:
-        J = super().jacobian(q)
+    def position_jacobian(self, q: np.ndarray) -> np.ndarray:
+        J = super().position_jacobian(q)
         return np.full_like(J, np.nan) if Switch.on else J
+
+    def position_and_jacobian(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        p, J = super().position_and_jacobian(q)
+        return p, np.full_like(J, np.nan) if Switch.on else J
 
 
 class NanMeasurement(Controller):
@@ -108,8 +112,8 @@ initial_state = paper_setup.initial_state
 
 def make_controller(order: int, fault: str) -> Controller:
     solver = {"no-solution": NoSolution.name, "raises": Raising.name}.get(fault, "daqp")
-    task_type = NanJacobian if fault == "nan-jacobian" else PositionTask
-    task = paper_setup.circle_task(acceleration_time=0.5, task_type=task_type)
+    arm = NanKinematics(ARM.link_lengths) if fault == "nan-jacobian" else ARM
+    task = paper_setup.circle_task(acceleration_time=0.5, arm=arm)
     controller: Controller = paper_setup.controller(order, task, solver=solver)
     if fault == "nan-state":
         controller = NanMeasurement(controller)

@@ -103,7 +103,10 @@ class Controller(ABC):
         return {"variables": 0, "equalities": 0, "inequalities": 0}
 
     _started: bool = False  # set by reset()
-    _last_state: FloatArray | None = None  # last valid state, moved one sample ahead
+    # Where the joints are, for a braking step: the last valid state and, if set, the command
+    # applied since (the state is then moved one sample ahead by it, see _braking_state).
+    _origin: FloatArray | None = None
+    _origin_command: FloatArray | None = None
     _hold_cache: tuple[FloatArray, FloatArray] | None = None
 
     def _begin_cycle(self, xi: ArrayLike) -> tuple[float, FloatArray | None]:
@@ -116,10 +119,29 @@ class Controller(ABC):
             raise InvalidInputError("call reset(xi0) before step()")
         return time.perf_counter(), self._measured_state(xi)
 
-    def _remember(self, state: FloatArray, command: FloatArray) -> None:
-        """Keep the state predicted one sample ahead, ``(n, k)``, for a later braking step."""
+    def _remember(self, state: FloatArray, command: FloatArray | None = None) -> None:
+        """Note where the joints are, for a later braking step.
+
+        Args:
+            state: The last valid state, shape ``(n, k)``.
+            command: The command applied from ``state`` on, shape ``(n,)``; the joints are then
+                one sample ahead of ``state``. ``None``: they are at ``state``.
+
+        Only the references are kept (the state one sample ahead is computed by
+        :meth:`_braking_state`, only when a braking step needs it): the arrays must not change
+        until the next call. The measured state of :meth:`_measured_state` is the controller's
+        own copy; pass copies of commands handed to the caller.
+        """
+        self._origin, self._origin_command = state, command
+
+    def _braking_state(self) -> FloatArray:
+        """The state a braking step starts from, ``(n, k)``: what :meth:`_remember` noted."""
+        if self._origin is None:
+            return np.zeros((self.n_joints, self.order))
+        if self._origin_command is None:
+            return self._origin
         E, g = self._hold()
-        self._last_state = state @ E.T + command[:, None] * g
+        return self._origin @ E.T + self._origin_command[:, None] * g
 
     def _hold(self) -> tuple[FloatArray, FloatArray]:
         """One-sample transition ``(E, g)`` of one joint (computed once, then cached)."""
@@ -154,11 +176,9 @@ class Controller(ABC):
             iterations: Solver iterations this cycle.
             solves: QP solves this cycle.
         """
-        state = (
-            np.zeros((self.n_joints, self.order)) if self._last_state is None else self._last_state
-        )
+        state = self._braking_state()
         command = braking_command(state, self.bounds, self.order, self.sample_time, previous)
-        self._remember(state, command)
+        self._remember(state.copy(), command.copy())  # the caller gets ``command``
         total = time.perf_counter() - start
         return StepResult(
             command, Level.FAULT, reason, iterations, solves, total - solve_time, solve_time
@@ -167,10 +187,12 @@ class Controller(ABC):
     def _measured_state(self, xi: ArrayLike) -> FloatArray | None:
         """ξ as an ``(n, k)`` array, or ``None`` if it contains NaN/inf (a faulty measurement).
 
+        The array is a copy: the caller may reuse its buffer for the next measurement.
+
         Raises:
             InvalidInputError: On a wrong shape (a programming error, not a sensor fault).
         """
-        state = np.asarray(xi, dtype=float)
+        state = np.array(xi, dtype=float)
         expected = (self.n_joints * self.order,)
         if state.shape != expected:
             raise InvalidInputError(f"state must have shape {expected}, got {state.shape}")

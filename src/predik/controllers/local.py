@@ -211,7 +211,7 @@ class LocalQPController(Controller):
         state = as_initial_state(xi0, self.bounds, self.order).reshape(self.n_joints, self.order)
         check_initial_error(self.task, state[:, 0], self.config.start_tolerance, t0)
         self._previous = np.zeros(self.n_joints)  # the arm starts at rest
-        self._last_state = state
+        self._remember(state)
         self._solver.reset()
         self._fallback_solver.reset()
         self._started = True
@@ -285,7 +285,7 @@ class LocalQPController(Controller):
         start, state = self._begin_cycle(xi)
         if state is None:
             return self._fault("state measurement contains NaN or inf", start)
-        self._last_state = state  # a failure this cycle brakes from the measurement
+        self._remember(state)  # a failure this cycle brakes from the measurement
         try:
             self.problem = self.build(state, t)
         except InvalidInputError as error:  # NaN or inf from the kinematics or the reference
@@ -304,7 +304,7 @@ class LocalQPController(Controller):
             )
         command = np.clip(solution.x, self._lb, self._ub)
         self._previous = command if self.order == 1 else self._previous
-        self._remember(state, command)
+        self._remember(state, command.copy())  # the caller gets ``command``
         solves = 1 + int(level >= Level.SOFT_STATE) + int(level >= Level.TASK_RELAXED)
         total = time.perf_counter() - start
         return StepResult(

@@ -88,7 +88,7 @@ class PseudoInverseController(Controller):
         """Validate ξ0 (bounds, task start)."""
         state = as_initial_state(xi0, self.bounds, 1).reshape(self.n_joints, 1)
         check_initial_error(self.task, state[:, 0], self.config.start_tolerance, t0)
-        self._last_state = state
+        self._remember(state)
         self._started = True
 
     def unsaturated(self, q: FloatArray, t: float) -> FloatArray:
@@ -108,7 +108,7 @@ class PseudoInverseController(Controller):
         start, state = self._begin_cycle(xi)
         if state is None:
             return self._brake("state measurement contains NaN or inf", start)
-        self._last_state = state  # a failure this cycle brakes from the measurement
+        self._remember(state)  # a failure this cycle brakes from the measurement
         q = state[:, 0]
         raw = self.unsaturated(q, t)
         if not np.isfinite(raw).all():
@@ -120,7 +120,7 @@ class PseudoInverseController(Controller):
         hi = np.clip((q_hi - q) / self.sample_time, v_lo, v_hi)
         command = np.clip(raw, lo, hi)
         saturated = int(np.count_nonzero(command != raw))
-        self._remember(state, command)
+        self._remember(state, command.copy())  # the caller gets ``command``
         level = Level.TASK_RELAXED if saturated else Level.NOMINAL
         elapsed = time.perf_counter() - start
         return StepResult(

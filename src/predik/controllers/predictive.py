@@ -18,6 +18,7 @@ the bound rows and their parameter matrices, the control-instant matrices.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -132,7 +133,7 @@ class PredictiveController(Controller):
                 f"the cost {self.config.cost!r} must make every input count (a positive definite "
                 "Hessian); add an input term, e.g. + InputEffort(5e-3)"
             ) from error
-        self._N, self._g0 = cost.N, cost.g0
+        self._g0 = cost.g0
         blocks = state_bound_rows(
             model, bounds, soft_beyond_control_horizon=self.config.soft_beyond_control_horizon
         )
@@ -145,9 +146,15 @@ class PredictiveController(Controller):
         ends = grid.control_ends
         self._L1c, self._F1c = model.at(ends, 1)  # (c, k), (c, c); k = 1: 0 and I
         self._free_velocity = bool(self._L1c.any())  # False for k = 1
-        self._L0c, self._F0c = model.at(ends, 0)
-        self._L0s, self._F0s = model.at(ends + self.sample_time, 0)
-        self._decay = np.exp(-self.config.clik_gain * ends)[:, None]  # (c, 1)
+        self._F1c_blocks = self._F1c[:, None, :, None]  # broadcasts against J_i (c, m, 1, n)
+        # q̂ at b_i and at T + b_i from [ξ0ᵀ; u] (k + c, n): one product each.
+        self._to_control = np.hstack(model.at(ends, 0))  # [L_0c F_0c], (c, k + c)
+        self._to_next = np.hstack(model.at(ends + self.sample_time, 0))  # [L_0s F_0s]
+        K = self.config.clik_gain
+        self._clik = K * np.exp(-K * ends)[:, None]  # K e^{-K b_i}, (c, 1)
+        # g = N z + g0 and the bound rows' shift M z of (36) from one product with z.
+        self._affine = np.vstack((cost.N, -self.rows.M))
+        self._affine_z = np.empty(self._affine.shape[0])
         # Preallocated QP: equality rows (c m) first, then the bound rows.
         n_eq = c * m
         A = np.zeros((n_eq + self.rows.n_rows, model.n_input))
@@ -172,12 +179,25 @@ class PredictiveController(Controller):
         self._scaling_solver: QPSolver = make_solver(
             self.config.solver, self.config.solver_settings
         )
-        self._feedforward = np.zeros((c, m))  # ẋ_d at the control instants, for task scaling
+        self._feedforward: FloatArray = np.zeros((c, m))  # ẋ_d at b_i, for task scaling
         self._delay = 0.0  # [s] lost by task scaling: the task clock is σ = t - delay
         self._scaling = 1.0  # last applied progress rate s_1
         self._z = np.zeros(model.n_state + n)  # [ξ0; u_prev]
+        self._z_state = self._z[: n * k].reshape(n, k)  # views
+        self._z_command = self._z[n * k :]
         self._q_lin = np.zeros((c, n))
-        self.plan = np.zeros((c, n))
+        self._stacked = np.zeros((k + c, n))  # [ξ0ᵀ; plan]
+        self.plan = self._stacked[k:]  # a view
+        # Views of the preallocated QP written every cycle.
+        nv = model.n_input
+        problem = self.problem
+        self._A_eq = problem.A[:n_eq].reshape(c, m, c, n)
+        self._b_eq = problem.upper[:n_eq].reshape(c, m)
+        self._b_eq_lower = problem.lower[:n_eq]
+        self._b_eq_flat = problem.upper[:n_eq]
+        self._row_lower, self._row_upper = problem.lower[n_eq:], problem.upper[n_eq:]
+        self._g_shift, self._row_shift = self._affine_z[:nv], self._affine_z[nv:]
+        self._lb1, self._ub1 = problem.lb[:n], problem.ub[:n]
         self._started = False
 
     def __repr__(self) -> str:
@@ -200,8 +220,8 @@ class PredictiveController(Controller):
         check_initial_error(self.task, state[:, 0], self.config.start_tolerance, t0)
         self._q_lin[:] = state[:, 0]
         self._z[:] = 0.0
-        self.plan[:] = 0.0
-        self._last_state = state
+        self._stacked[:] = 0.0
+        self._remember(state)
         self._delay = 0.0
         self._scaling = 1.0
         for solver in (self._solver, self._scaling_solver, self._fallback_solver):
@@ -222,39 +242,40 @@ class PredictiveController(Controller):
         if state is None:
             raise InvalidInputError(f"state contains NaN or inf: {np.asarray(xi).tolist()}")
         self._load_state(state)
-        self._write_task_rows(state, t)
+        if not self._write_task_rows(state, t):
+            raise InvalidInputError("the task rows are not finite (kinematics returned NaN or inf)")
         return self.problem
 
     def _load_state(self, state: FloatArray) -> None:
-        n, k = self._n, self.order
-        z = self._z
-        z[: n * k] = state.ravel()
-        problem, rows, n_eq = self.problem, self.rows, self.problem.n_eq
-        np.matmul(self._N, z, out=problem.g)
-        problem.g += self._g0
-        shift = rows.M @ z
-        np.subtract(rows.lower, shift, out=problem.lower[n_eq:])
-        np.subtract(rows.upper, shift, out=problem.upper[n_eq:])
+        """Write z = [ξ0; u_prev], the gradient N z + g0 and the bound rows' bounds (36)."""
+        self._z_state[:] = state
+        self._stacked[: self.order] = state.T
+        np.matmul(self._affine, self._z, out=self._affine_z)  # [N z; -M z]
+        np.add(self._g_shift, self._g0, out=self.problem.g)
+        np.add(self.rows.lower, self._row_shift, out=self._row_lower)
+        np.add(self.rows.upper, self._row_shift, out=self._row_upper)
 
-    def _write_task_rows(self, state: FloatArray, t: float) -> None:
-        """A_eq = J*(q̂) F_1c and b_eq = ẋ_ref - J*(q̂) L_1c ξ0 of (33)."""
-        c, m, n = self._c, self._m, self._n
-        task, ends = self.task, self.model.grid.control_ends
-        J = task.jacobian(self._q_lin)  # (c, m, n)
-        A_eq = self.problem.A[: c * m].reshape(c, m, c, n)
-        np.multiply(J[:, :, None, :], self._F1c[:, None, :, None], out=A_eq)
+    def _write_task_rows(self, state: FloatArray, t: float) -> bool:
+        """A_eq = J*(q̂) F_1c and b_eq = ẋ_ref - J*(q̂) L_1c ξ0 of (33); False if not finite."""
         sigma = t - self._delay  # task clock
         # Along the horizon the task clock is predicted to run at the last applied rate.
-        # One reference evaluation at [σ, σ + s b_i]: the error (m,) and ẋ_d (c, m).
-        error, feedforward = task.cycle_terms(state[:, 0], sigma, self._scaling * ends)
-        self._feedforward[:] = feedforward
-        b_eq = self.problem.upper[: c * m].reshape(c, m)  # view: written in place
-        np.multiply(self.config.clik_gain * self._decay, error, out=b_eq)  # K e0 e^{-K b_i}
+        # One reference evaluation at [σ, σ + s b_i] and one kinematic pass at [q0; q̂]: the
+        # error (m,), ẋ_d (c, m) and J_i (c, m, n).
+        error, feedforward, J = self.task.cycle_terms(
+            state[:, 0], self._q_lin, sigma, self._scaling * self.model.grid.control_ends
+        )
+        self._feedforward = feedforward
+        np.multiply(J[:, :, None, :], self._F1c_blocks, out=self._A_eq)
+        b_eq = self._b_eq
+        np.multiply(self._clik, error, out=b_eq)  # K e0 e^{-K b_i}
         b_eq += feedforward
         if self._free_velocity:  # k = 1: L_1c = 0, no free response of the velocity
-            free_velocity = self._L1c @ state.T  # (c, n)
+            free_velocity = self._L1c @ self._stacked[: self.order]  # (c, n)
             b_eq -= np.matmul(J, free_velocity[:, :, None])[..., 0]  # J_i (L_1c ξ0)_i
-        self.problem.lower[: c * m] = self.problem.upper[: c * m]
+        self._b_eq_lower[:] = self._b_eq_flat
+        # A_eq is J_i times finite constants, b_eq holds the error, ẋ_d and J: one sum each
+        # tells if anything is NaN or inf (sums of finite kinematics cannot overflow).
+        return math.isfinite(J.sum() + b_eq.sum())
 
     def solve(self, problem: QuadraticProgram | None = None) -> CycleSolution:
         """Solve the cycle's QP with the fallbacks of DESIGN.md §3.
@@ -360,16 +381,11 @@ class PredictiveController(Controller):
         start, state = self._begin_cycle(xi)
         if state is None:
             return self._fault("state measurement contains NaN or inf", start)
-        self._last_state = state  # a failure this cycle brakes from the measurement
         self._load_state(state)
+        self._remember(state)  # a failure this cycle brakes from the measurement
         iterations, solve_time, solves, scaling = 0, 0.0, 0, 1.0
         for sweep in range(1 + self.config.relinearize):
-            self._write_task_rows(state, t)
-            n_eq = self.problem.n_eq
-            if not (
-                np.isfinite(self.problem.A[:n_eq]).all()
-                and np.isfinite(self.problem.upper[:n_eq]).all()
-            ):
+            if not self._write_task_rows(state, t):
                 return self._fault(
                     "kinematics returned NaN or inf", start, solve_time, iterations, solves
                 )
@@ -382,7 +398,8 @@ class PredictiveController(Controller):
             solve_time += solution.solve_time
             iterations += solution.iterations
             solves += count
-            if solution.x is None:
+            x = solution.x
+            if x is None:
                 return self._fault(
                     f"QP failed: {solution.status} {solution.raw}",
                     start,
@@ -391,19 +408,18 @@ class PredictiveController(Controller):
                     solves,
                 )
             nv = self.problem.n_variables
-            self.plan[:] = solution.x[:nv].reshape(self._c, self._n)
-            scaling = float(np.clip(solution.x[nv], 0.0, 1.0)) if solution.x.size > nv else 1.0
+            self.plan[:] = x[:nv].reshape(self._c, self._n)
+            scaling = float(np.clip(x[nv], 0.0, 1.0)) if x.size > nv else 1.0
             if sweep < self.config.relinearize:
                 # Re-linearise at the positions the new plan predicts at b_i.
-                self._q_lin[:] = self._L0c @ state.T + self._F0c @ self.plan
+                np.matmul(self._to_control, self._stacked, out=self._q_lin)
         # The solver meets the box to its tolerance (1e-6); the applied command meets it exactly.
-        command = np.minimum(
-            np.maximum(self.plan[0], self.problem.lb[: self._n]), self.problem.ub[: self._n]
-        )
+        command = np.maximum(self.plan[0], self._lb1)
+        np.minimum(command, self._ub1, out=command)
         # The next cycle linearises at the positions this plan predicts at T + b_i.
-        self._q_lin[:] = self._L0s @ state.T + self._F0s @ self.plan
-        self._z[self._n * self.order :] = command
-        self._remember(state, command)
+        np.matmul(self._to_next, self._stacked, out=self._q_lin)
+        self._z_command[:] = command
+        self._remember(state, self._z_command)
         # Progress over the sample: for k = 1 the velocity is constant, s_1 T; for k >= 2 it
         # ramps from the previous rate to s_1, so the mean rate is the trapezoid of the two.
         rate = scaling if self.order == 1 else 0.5 * (self._scaling + scaling)
@@ -436,11 +452,15 @@ class PredictiveController(Controller):
         With task scaling on, the task clock stops while braking and the progress rate restarts
         from 0 afterwards, so the task resumes where the arm stopped instead of far ahead.
         """
-        previous = self._z[self._n * self.order :]
         result = self._brake(
-            reason, start, previous, solve_time=solve_time, iterations=iterations, solves=solves
+            reason,
+            start,
+            self._z_command,
+            solve_time=solve_time,
+            iterations=iterations,
+            solves=solves,
         )
-        self._z[self._n * self.order :] = result.command
+        self._z_command[:] = result.command
         self._solver.reset()
         if self.config.task_scaling:
             result.time_scaling = self._scaling = 0.0

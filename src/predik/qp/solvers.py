@@ -7,6 +7,7 @@ cycle as the warm start. Other backends implement :class:`QPSolver` the same way
 
 from __future__ import annotations
 
+import math
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
@@ -62,11 +63,11 @@ class QPSolver(ABC):
         """Forget any warm-start state."""
 
     def assume_constant_rows(self, start: int | None) -> None:  # noqa: B027 - optional hook
-        """Promise that the next call has the previous call's ``H`` and rows ``A[start:]``.
+        """Promise that the next call has the previous call's ``H``, rows ``A[start:]`` and box.
 
-        A backend may then skip comparing them (the predictive controller's Hessian and bound
-        rows are built once). ``None`` withdraws the promise; :meth:`reset` does too. The
-        default ignores the hint.
+        A backend may then skip comparing them (the predictive controller's Hessian, bound
+        rows and input box are built once). ``None`` withdraws the promise; :meth:`reset` does
+        too. The default ignores the hint.
         """
 
 
@@ -109,6 +110,7 @@ class DaqpSolver(QPSolver):
         self._signature: tuple[Any, ...] | None = None
         self._constant_from: int | None = None
         self._loaded: QuadraticProgram | None = None  # the problem whose H and rows DAQP holds
+        self._stale = 0  # leading rows of self._A not mirrored (transformed under a promise)
 
     def reset(self) -> None:
         """Drop the workspace; the next call sets DAQP up from scratch."""
@@ -116,9 +118,10 @@ class DaqpSolver(QPSolver):
         self._signature = None
         self._constant_from = None
         self._loaded = None
+        self._stale = 0
 
     def assume_constant_rows(self, start: int | None) -> None:
-        """Skip the comparison of ``H`` and of ``A[start:]`` with the previous call.
+        """Skip the comparison of ``H``, of ``A[start:]`` and of the box with the previous call.
 
         Honoured only when the next problem is the same object as the previous one (a
         different problem in between has its rows compared and loaded as usual).
@@ -148,21 +151,18 @@ class DaqpSolver(QPSolver):
         except (ValueError, RuntimeError, TypeError, np.linalg.LinAlgError) as error:
             self.reset()
             return self._failure(start, {"exception": repr(error)})
-        status = _DAQP_STATUS.get(int(exitflag), "failed")
-        raw = {"exitflag": int(exitflag), "iterations": int(info["iterations"])}
-        if status in ("optimal", "soft"):
+        status = _DAQP_STATUS.get(exitflag, "failed")
+        iterations = info["iterations"]
+        raw = {"exitflag": exitflag, "iterations": iterations}
+        if status == "optimal" or status == "soft":
             solution = self._Rinv @ v  # x = R^{-1} v
             elapsed = time.perf_counter() - start
-            if not np.isfinite(solution).all():
-                status = "failed"
-            elif _misses_equalities(problem, solution):
-                status = "infeasible"  # e.g. a zero row 0·x = b ≠ 0, which DAQP reports as met
-            else:
-                return QPSolution(solution, status, raw["iterations"], elapsed, float(fval), raw)
+            missed = _misses_equalities(problem, solution)
+            if missed is None:
+                return QPSolution(solution, status, iterations, elapsed, fval, raw)
+            status = missed
         self.reset()
-        return QPSolution(
-            None, status, raw["iterations"], time.perf_counter() - start, float("nan"), raw
-        )
+        return QPSolution(None, status, iterations, time.perf_counter() - start, float("nan"), raw)
 
     def _setup(self, problem: QuadraticProgram) -> int:
         """Factorise H, transform every row, allocate the buffers and set DAQP up."""
@@ -188,15 +188,30 @@ class DaqpSolver(QPSolver):
 
     def _update(self, problem: QuadraticProgram) -> None:
         """Pass DAQP the new gradient, bounds and (only where A changed) LDP rows."""
+        nv = problem.n_variables
         if self._constant_from is not None and problem is self._loaded:  # promised unchanged
             # Only the rows before ``start`` (the task rows) may have changed; they change every
-            # cycle, so they are transformed without comparing them first.
-            start, nv = self._constant_from, problem.n_variables
+            # cycle, so they are transformed without comparing them first (self._A is then not
+            # their mirror: a later unpromised call transforms them again).
+            start = self._constant_from
             if start > 0:
-                self._A[:start] = problem.A[:start]  # self._A mirrors the rows M holds
-                np.matmul(self._A[:start], self._Rinv, out=self._M[nv : nv + start])
-            self._send(problem, start > 0)
+                np.matmul(problem.A[:start], self._Rinv, out=self._M[nv : nv + start])
+                self._stale = max(self._stale, start)
+            np.matmul(problem.g, self._Rinv, out=self._f)
+            np.minimum(problem.upper, _DAQP_INF, out=self._bupper[nv:])
+            np.maximum(problem.lower, -_DAQP_INF, out=self._blower[nv:])
+            if start > 0:
+                self._model.update(f=self._f, A=self._M, bupper=self._bupper, blower=self._blower)
+            else:
+                self._model.update(f=self._f, bupper=self._bupper, blower=self._blower)
             return
+        if self._stale:  # rows transformed under a promise: transform them again
+            stale, self._stale = self._stale, 0
+            self._A[:stale] = problem.A[:stale]
+            np.matmul(self._A[:stale], self._Rinv, out=self._M[nv : nv + stale])
+            forced = True
+        else:
+            forced = False
         if not np.array_equal(problem.H, self._H):
             self._H[:] = problem.H
             R = np.linalg.cholesky(self._H).T
@@ -206,7 +221,7 @@ class DaqpSolver(QPSolver):
             np.matmul(self._A, self._Rinv, out=self._M[problem.n_variables :])
             changed = True
         else:
-            changed = self._refresh_rows(problem)
+            changed = self._refresh_rows(problem) or forced
         self._send(problem, changed)
 
     def _send(self, problem: QuadraticProgram, changed: bool) -> None:
@@ -251,19 +266,24 @@ class DaqpSolver(QPSolver):
         return QPSolution(None, "failed", 0, time.perf_counter() - start, float("nan"), raw)
 
 
-def _misses_equalities(problem: QuadraticProgram, x: FloatArray) -> bool:
-    """True if x misses an equality row by more than 1e-6 relative to the rows' scale.
+def _misses_equalities(problem: QuadraticProgram, x: FloatArray) -> Status | None:
+    """``"infeasible"`` if x misses the equality rows, ``"failed"`` if x is not finite, else None.
 
-    DAQP reports an equality row whose left-hand side is zero (in the predictive controller, a
-    singular Jacobian row, e.g. an arm stretched straight) as met whatever its right-hand
-    side; the problem is then infeasible, and must be reported so.
+    Missing means an RMS residual above 1e-6 relative to the rows' RMS scale:
+    ``‖A_eq x - b‖² > 1e-12 (n_eq + ‖b‖²)``. DAQP reports an equality row whose left-hand side
+    is zero (in the predictive controller, a singular Jacobian row, e.g. an arm stretched
+    straight) as met whatever its right-hand side; the problem is then infeasible, and must be
+    reported so. A NaN in x makes the residual NaN, which fails the test too.
     """
     n_eq = problem.n_eq
     if n_eq == 0:
-        return False
+        return None if math.isfinite(x.sum()) else "failed"
     rhs = problem.upper[:n_eq]
-    residual = problem.A[:n_eq] @ x - rhs
-    return bool(np.abs(residual).max() > 1e-6 * (1.0 + np.abs(rhs).max()))
+    residual = problem.A[:n_eq] @ x
+    residual -= rhs
+    if residual @ residual <= 1e-12 * (n_eq + rhs @ rhs):
+        return None
+    return "infeasible" if np.isfinite(x).all() else "failed"
 
 
 _SOLVERS: dict[str, type[QPSolver]] = {"daqp": DaqpSolver}

@@ -32,6 +32,13 @@ class Robot(Protocol):
         """J(q) = ∂f/∂q, shape ``(..., position_dim, n)``."""
         ...
 
+    def position_and_jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """f(q) ``(..., position_dim)`` and J(q) ``(..., position_dim, n)`` in one pass.
+
+        The predictive controller asks for both once per cycle.
+        """
+        ...
+
     def position_bias_acceleration(self, q: FloatArray, qd: FloatArray) -> FloatArray:
         """J̇(q, q̇) q̇ of (4), shape ``(..., position_dim)``."""
         ...

@@ -184,6 +184,21 @@ class PinocchioRobot:
         """∂p/∂q in world coordinates (rows 0-2 of :meth:`frame_jacobian`), ``(..., 3, n)``."""
         return self.frame_jacobian(q)[..., :3, :]
 
+    def position_and_jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Frame origin [m] ``(..., 3)`` and ∂p/∂q ``(..., 3, n)``, one Pinocchio call each.
+
+        ``computeFrameJacobian`` runs the forward kinematics and updates the frame placement,
+        whose translation is the position.
+        """
+        flat, lead = self._configurations(q)
+        model, data, fid = self.model, self._data, self.frame_id
+        positions = np.empty((flat.shape[0], 3))
+        jacobians = np.empty((flat.shape[0], 3, self.n_joints))
+        for i, qi in enumerate(flat):
+            jacobians[i] = pin.computeFrameJacobian(model, data, qi, fid, _LWA)[:3]
+            positions[i] = data.oMf[fid].translation
+        return positions.reshape(*lead, 3), jacobians.reshape(*lead, 3, self.n_joints)
+
     def position_bias_acceleration(self, q: FloatArray, qd: FloatArray) -> FloatArray:
         """J̇_p q̇ of (4): the origin's acceleration at q̈ = 0 [m/s²], shape ``(..., 3)``."""
         return self.frame_bias_acceleration(q, qd)[..., :3]

@@ -92,6 +92,8 @@ class Circle(Path):
         e1, e2 = self.basis
         self._radial = readonly(self.radius * self.basis)  # (2, dim)
         self._tangent = readonly(self.radius * 2.0 * np.pi * self.turns * np.stack((e2, -e1)))
+        self._both = readonly(np.hstack((self._radial, self._tangent)))  # (2, 2 dim)
+        self._angle_rate = 2.0 * np.pi * self.turns  # dθ/ds
 
     def __repr__(self) -> str:
         return (
@@ -116,12 +118,14 @@ class Circle(Path):
         return self.center + r * radial, r * rate * tangent, -r * rate**2 * radial
 
     def point_and_tangent(self, s: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """``p(s)`` and ``p'(s)`` with one cos/sin pair and two small products."""
-        theta = self.start_angle + (2.0 * np.pi * self.turns) * s
-        trig = np.empty((*np.shape(theta), 2))
+        """``p(s)`` and ``p'(s)`` with one cos/sin pair and one small product."""
+        theta = s * self._angle_rate
+        theta += self.start_angle
+        trig = np.empty((*theta.shape, 2))
         np.cos(theta, out=trig[..., 0])
         np.sin(theta, out=trig[..., 1])
-        return trig @ self._radial + self.center, trig @ self._tangent
+        both = trig @ self._both  # [r (cos e1 + sin e2), r 2πn (-sin e1 + cos e2)]
+        return both[..., : self.dim] + self.center, both[..., self.dim :]
 
 
 class Line(Path):

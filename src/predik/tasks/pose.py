@@ -146,12 +146,13 @@ class PoseTask(Task):
         return np.concatenate((v, w), axis=-1)
 
     def cycle_terms(
-        self, q0: FloatArray, sigma: float, offsets: FloatArray
-    ) -> tuple[FloatArray, FloatArray]:
-        """Error at σ and ``[ṗ_d; ω_d]`` at σ + offsets, one evaluation of each reference.
+        self, q0: FloatArray, q_lin: FloatArray, sigma: float, offsets: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Error at σ, ``[ṗ_d; ω_d]`` at σ + offsets and J(q_lin).
 
         See :meth:`~predik.tasks.task.Task.cycle_terms`. One forward kinematics at q0 and one
-        scalar log map give the error; both references are evaluated at ``[σ, σ + offsets]``.
+        scalar log map give the error; both references are evaluated once, at
+        ``[σ, σ + offsets]``.
         """
         check_clock(sigma)
         times = instants(sigma, offsets)
@@ -164,9 +165,10 @@ class PoseTask(Task):
         feedforward = np.empty((offsets.shape[0], 6))
         feedforward[:, :3] = v[1:]
         feedforward[:, 3:] = w[1:]
+        jacobian = self.jacobian(q_lin)
         if self._all_rows:
-            return full, feedforward
-        return full[self._rows], feedforward[:, self._rows]
+            return full, feedforward, jacobian
+        return full[self._rows], feedforward[:, self._rows], jacobian
 
     def desired_acceleration(self, t: ArrayLike) -> FloatArray:
         """``[p̈_d; ω̇_d]`` on the selected rows [m/s², rad/s²]."""

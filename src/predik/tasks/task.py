@@ -57,27 +57,30 @@ class Task(ABC):
         """J̇(q, q̇) q̇, shape ``(..., m)``."""
 
     def cycle_terms(
-        self, q0: FloatArray, sigma: float, offsets: FloatArray
-    ) -> tuple[FloatArray, FloatArray]:
-        """What one predictive cycle needs from the reference, in one call.
+        self, q0: FloatArray, q_lin: FloatArray, sigma: float, offsets: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """What one predictive cycle needs from the task, in one call.
 
         Args:
             q0: Measured joint positions, shape ``(n,)``.
+            q_lin: Linearisation points of (33) at the control instants, shape ``(c, n)``.
             sigma: Task clock σ [s] of the cycle.
             offsets: Times after σ of the control instants [s], shape ``(c,)``.
 
         Returns:
-            The error ``x_d(σ) ⊖ f(q0)``, shape ``(m,)``, and the feed-forward velocities
-            ``ẋ_d(σ + offsets)`` of (33), shape ``(c, m)``.
+            The error ``x_d(σ) ⊖ f(q0)``, shape ``(m,)``; the feed-forward velocities
+            ``ẋ_d(σ + offsets)`` of (33), shape ``(c, m)``; the Jacobians ``J(q_lin)``,
+            shape ``(c, m, n)``.
 
         Raises:
             InvalidInputError: If σ is NaN or infinite.
 
-        The default calls :meth:`error` and :meth:`desired_velocity`; tasks override it to
-        evaluate their reference once at the c + 1 instants.
+        The default calls :meth:`error`, :meth:`desired_velocity` and :meth:`jacobian`; tasks
+        override it to evaluate their reference once at the c + 1 instants and the kinematics in
+        one pass.
         """
         check_clock(sigma)
-        return self.error(q0, sigma), self.desired_velocity(sigma + offsets)
+        return self.error(q0, sigma), self.desired_velocity(sigma + offsets), self.jacobian(q_lin)
 
     def check_workspace(self) -> None:  # noqa: B027 - optional hook
         """Raise :class:`~predik.exceptions.WorkspaceError` if the reference leaves reach.
@@ -163,20 +166,23 @@ class PositionTask(Task):
         return self.reference.evaluate(t)[1][..., self._rows]
 
     def cycle_terms(
-        self, q0: FloatArray, sigma: float, offsets: FloatArray
-    ) -> tuple[FloatArray, FloatArray]:
-        """Error at σ and ẋ_d at σ + offsets from one evaluation of the reference.
+        self, q0: FloatArray, q_lin: FloatArray, sigma: float, offsets: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Error at σ, ẋ_d at σ + offsets and J(q_lin): one reference and one kinematic pass.
 
         See :meth:`Task.cycle_terms`; x_d and ẋ_d come from
         :meth:`~predik.tasks.reference.CartesianReference.position_and_velocity` at the
-        c + 1 instants ``[σ, σ + offsets]``.
+        c + 1 instants ``[σ, σ + offsets]``, f(q0) and J(q_lin) from the robot's
+        ``position_and_jacobian`` at the c + 1 configurations ``[q0; q_lin]``.
         """
         check_clock(sigma)
         p, v = self.reference.position_and_velocity(instants(sigma, offsets))
-        error = p[0] - self.robot.position(q0)
+        x, J = self.robot.position_and_jacobian(np.concatenate((q0[None, :], q_lin)))
+        error = p[0] - x[0]
         if self._all_rows:
-            return error, v[1:]
-        return error[list(self._rows)], v[1:, list(self._rows)]
+            return error, v[1:], J[1:]
+        rows = list(self._rows)
+        return error[rows], v[1:, rows], J[1:, rows, :]
 
     def desired_acceleration(self, t: ArrayLike) -> FloatArray:
         """ẍ_d(t) on the selected axes."""

@@ -99,7 +99,7 @@ class Trapezoidal(TimingLaw):
         return s, sd, sdd
 
     def progress_and_rate(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """``s`` and ``ṡ`` without validation, in seven ufunc calls.
+        """``s`` and ``ṡ`` without validation, in seven array operations.
 
         ṡ is piecewise linear (``np.interp`` through 0, t_a, T - t_a, T; 0 outside), so on each
         segment starting at t_k the trapezoid rule is exact:
@@ -107,8 +107,10 @@ class Trapezoidal(TimingLaw):
         rounding (before 0 the segment is s = 0, after T it is s = 1, both with ṡ = 0).
         """
         rate = np.interp(t, self._knots, self._rates)
-        start = self._segments[np.searchsorted(self._knots, t, side="right")]  # (..., 3)
-        s = (t - start[..., 0]) * (start[..., 2] + rate)
+        # The methods searchsorted and take: a third of the time of np.searchsorted and [].
+        start = self._segments.take(self._knots.searchsorted(t, "right"), axis=0)  # (..., 3)
+        s = t - start[..., 0]
+        s *= start[..., 2] + rate
         s *= 0.5
         s += start[..., 1]
         return s, rate
