@@ -345,3 +345,62 @@ def test_daqp_constant_row_promise_is_ignored_after_another_problem(rng) -> None
         assert x is not None
         assert y is not None
         np.testing.assert_allclose(x, y, atol=1e-9)
+
+
+# --- the reference read from its samples on the grid k T --------------------------------------
+
+
+def test_sampled_reference_equals_the_evaluated_reference() -> None:
+    """Windows reloaded forward, backward and past the end agree with evaluate() at k T."""
+    from predik.tasks import CartesianReference, Circle, Trapezoidal
+    from predik.tasks.reference import SampledReference
+
+    T = 1e-3
+    reference = CartesianReference(Circle([0.0, 2.0], 1.0), Trapezoidal(3.0, 0.5))
+    samples = SampledReference(reference, T, block=64)
+    steps = np.array([1, 2, 3, 5, 10, 30])
+    windows = set()
+    for index in [0, 1, 2, 40, 33, 34, 100, 5, 2990, 2999, 3500, 0]:
+        position, velocity = samples.at(index, steps)
+        windows.add(samples.window)
+        x_d = reference.evaluate(index * T)[0]
+        v_d = reference.evaluate((index + steps) * T)[1]
+        np.testing.assert_allclose(position, x_d, rtol=0, atol=1e-14)
+        np.testing.assert_allclose(velocity, v_d, rtol=0, atol=1e-13)
+        first, stop = samples.window
+        assert first <= index
+        assert index + steps[-1] < stop <= first + 64
+    assert len(windows) > 5  # the window did move
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_cycles_on_the_grid_equal_the_evaluated_cycles(order: int) -> None:
+    """The table of samples changes nothing: same commands as evaluating the reference."""
+    from predik.tasks import PositionTask
+    from predik.tasks.task import Task
+
+    class Evaluated(PositionTask):
+        """The default Task.cycle_terms_on_grid: the reference evaluated every cycle."""
+
+        def cycle_terms_on_grid(self, *args):  # type: ignore[no-untyped-def]
+            return Task.cycle_terms_on_grid(self, *args)
+
+    scenario = get_builtin("paper-planar4")
+    plain = scenario.task
+    evaluated = Evaluated(plain.robot, plain.reference)
+    config = replace(scenario.predictive, order=order)
+    controllers = [PredictiveController(t, scenario.bounds, config) for t in (plain, evaluated)]
+    plant = IntegratorPlant(order, 4, scenario.sample_time)
+    xi = scenario.initial_state(order)
+    for ctrl in controllers:
+        ctrl.reset(xi)
+    worst, scale = 0.0, 1.0
+    for i in range(1200):  # past the first window of samples
+        t = i * scenario.sample_time
+        table, direct = (ctrl.step(xi, t) for ctrl in controllers)
+        assert table.level == direct.level
+        worst = max(worst, float(np.abs(table.command - direct.command).max()))
+        scale = max(scale, float(np.abs(direct.command).max()))
+        xi = plant.advance(xi, table.command)
+    assert plain._samples  # the table was used
+    assert worst <= 1e-9 * scale, (worst, scale)  # as the plain rebuild above

@@ -11,6 +11,7 @@ import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
 from enum import IntEnum
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -193,12 +194,18 @@ class Controller(ABC):
             InvalidInputError: On a wrong shape (a programming error, not a sensor fault).
         """
         state = np.array(xi, dtype=float)
-        expected = (self.n_joints * self.order,)
-        if state.shape != expected:
-            raise InvalidInputError(f"state must have shape {expected}, got {state.shape}")
+        shape = self._state_shape
+        if state.shape != shape[1]:
+            raise InvalidInputError(f"state must have shape {shape[1]}, got {state.shape}")
         if not np.isfinite(state).all():
             return None
-        return state.reshape(self.n_joints, self.order)
+        return state.reshape(shape[0])
+
+    @cached_property
+    def _state_shape(self) -> tuple[tuple[int, int], tuple[int]]:
+        """``((n, k), (n k,))``: the state as a matrix and as measured."""
+        n, k = self.n_joints, self.order
+        return (n, k), (n * k,)
 
 
 def braking_command(

@@ -150,6 +150,11 @@ class PredictiveController(Controller):
         # q̂ at b_i and at T + b_i from [ξ0ᵀ; u] (k + c, n): one product each.
         self._to_control = np.hstack(model.at(ends, 0))  # [L_0c F_0c], (c, k + c)
         self._to_next = np.hstack(model.at(ends + self.sample_time, 0))  # [L_0s F_0s]
+        # The control instants as whole samples, when they are (then the task may read its
+        # reference from a table of the samples k T in nominal cycles, see _write_task_rows).
+        steps = np.rint(ends / self.sample_time)
+        on_grid = bool(np.all(np.abs(ends / self.sample_time - steps) <= 1e-9))
+        self._steps = steps.astype(np.intp) if on_grid else None
         K = self.config.clik_gain
         self._clik = K * np.exp(-K * ends)[:, None]  # K e^{-K b_i}, (c, 1)
         # g = N z + g0 and the bound rows' shift M z of (36) from one product with z.
@@ -192,6 +197,15 @@ class PredictiveController(Controller):
         nv = model.n_input
         problem = self.problem
         self._A_eq = problem.A[:n_eq].reshape(c, m, c, n)
+        # k = 1: F_1c = I, A_eq is block diagonal (J_i in block (i, i), zeros elsewhere, which
+        # stay): only the diagonal blocks are written, through a strided view of them.
+        if np.array_equal(self._F1c, np.eye(c)):
+            s0, s1, s2, s3 = self._A_eq.strides
+            self._A_eq_blocks: FloatArray | None = np.lib.stride_tricks.as_strided(
+                self._A_eq, (c, m, n), (s0 + s2, s1, s3)
+            )
+        else:
+            self._A_eq_blocks = None
         self._b_eq = problem.upper[:n_eq].reshape(c, m)
         self._b_eq_lower = problem.lower[:n_eq]
         self._b_eq_flat = problem.upper[:n_eq]
@@ -260,12 +274,27 @@ class PredictiveController(Controller):
         sigma = t - self._delay  # task clock
         # Along the horizon the task clock is predicted to run at the last applied rate.
         # One reference evaluation at [σ, σ + s b_i] and one kinematic pass at [q0; q̂]: the
-        # error (m,), ẋ_d (c, m) and J_i (c, m, n).
-        error, feedforward, J = self.task.cycle_terms(
-            state[:, 0], self._q_lin, sigma, self._scaling * self.model.grid.control_ends
-        )
+        # error (m,), ẋ_d (c, m) and J_i (c, m, n). Nominal cycles (σ = j T, s = 1, b_i whole
+        # samples) ask for them on the sample grid, where the task may use a table.
+        index = round(sigma / self.sample_time)
+        if (
+            self._steps is not None
+            and self._scaling == 1.0
+            and index >= 0
+            and abs(sigma - index * self.sample_time) <= 1e-9 * self.sample_time
+        ):
+            error, feedforward, J = self.task.cycle_terms_on_grid(
+                state[:, 0], self._q_lin, self.sample_time, index, self._steps
+            )
+        else:
+            ends = self.model.grid.control_ends
+            offsets = ends if self._scaling == 1.0 else self._scaling * ends
+            error, feedforward, J = self.task.cycle_terms(state[:, 0], self._q_lin, sigma, offsets)
         self._feedforward = feedforward
-        np.multiply(J[:, :, None, :], self._F1c_blocks, out=self._A_eq)
+        if self._A_eq_blocks is not None:
+            self._A_eq_blocks[:] = J
+        else:
+            np.multiply(J[:, :, None, :], self._F1c_blocks, out=self._A_eq)
         b_eq = self._b_eq
         np.multiply(self._clik, error, out=b_eq)  # K e0 e^{-K b_i}
         b_eq += feedforward
@@ -275,7 +304,7 @@ class PredictiveController(Controller):
         self._b_eq_lower[:] = self._b_eq_flat
         # A_eq is J_i times finite constants, b_eq holds the error, ẋ_d and J: one sum each
         # tells if anything is NaN or inf (sums of finite kinematics cannot overflow).
-        return math.isfinite(J.sum() + b_eq.sum())
+        return math.isfinite(np.add.reduce(J, None) + np.add.reduce(b_eq, None))
 
     def solve(self, problem: QuadraticProgram | None = None) -> CycleSolution:
         """Solve the cycle's QP with the fallbacks of DESIGN.md §3.

@@ -131,22 +131,25 @@ class DaqpSolver(QPSolver):
     def solve(self, problem: QuadraticProgram) -> QPSolution:
         """Set up (first call, or a new structure) or update, then solve."""
         start = time.perf_counter()
-        promised = self._constant_from is not None and problem is self._loaded
-        signature = (
-            self._signature
-            if promised
-            else (problem.n_variables, problem.A.shape[0], problem.n_eq, problem.soft.tobytes())
-        )
         try:
-            if signature != self._signature or self._model is None:
-                flag = self._setup(problem)
-                if flag < 0:
-                    self.reset()
-                    return self._failure(start, {"setup_exitflag": int(flag)})
-                self._signature = signature
+            if self._constant_from is not None and problem is self._loaded:
+                self._update_promised(problem)
             else:
-                self._update(problem)
-            self._loaded = problem
+                signature = (
+                    problem.n_variables,
+                    problem.A.shape[0],
+                    problem.n_eq,
+                    problem.soft.tobytes(),
+                )
+                if signature != self._signature or self._model is None:
+                    flag = self._setup(problem)
+                    if flag < 0:
+                        self.reset()
+                        return self._failure(start, {"setup_exitflag": int(flag)})
+                    self._signature = signature
+                else:
+                    self._update(problem)
+                self._loaded = problem
             v, fval, exitflag, info = self._model.solve()
         except (ValueError, RuntimeError, TypeError, np.linalg.LinAlgError) as error:
             self.reset()
@@ -186,25 +189,26 @@ class DaqpSolver(QPSolver):
         flag = self._model.setup(np.eye(nv), self._f, self._M, self._bupper, self._blower, sense)
         return int(flag[0] if isinstance(flag, tuple) else flag)
 
+    def _update_promised(self, problem: QuadraticProgram) -> None:
+        """Update under the promise: only the rows before ``start`` (the task rows) changed.
+
+        They change every cycle, so they are transformed without comparing them first
+        (``self._A`` is then not their mirror: a later unpromised call transforms them again).
+        """
+        nv, start = problem.n_variables, self._constant_from
+        np.matmul(problem.g, self._Rinv, out=self._f)
+        np.minimum(problem.upper, _DAQP_INF, out=self._bupper[nv:])
+        np.maximum(problem.lower, -_DAQP_INF, out=self._blower[nv:])
+        if start:
+            np.matmul(problem.A[:start], self._Rinv, out=self._M[nv : nv + start])
+            self._stale = max(self._stale, start)
+            self._model.update(f=self._f, A=self._M, bupper=self._bupper, blower=self._blower)
+        else:
+            self._model.update(f=self._f, bupper=self._bupper, blower=self._blower)
+
     def _update(self, problem: QuadraticProgram) -> None:
         """Pass DAQP the new gradient, bounds and (only where A changed) LDP rows."""
         nv = problem.n_variables
-        if self._constant_from is not None and problem is self._loaded:  # promised unchanged
-            # Only the rows before ``start`` (the task rows) may have changed; they change every
-            # cycle, so they are transformed without comparing them first (self._A is then not
-            # their mirror: a later unpromised call transforms them again).
-            start = self._constant_from
-            if start > 0:
-                np.matmul(problem.A[:start], self._Rinv, out=self._M[nv : nv + start])
-                self._stale = max(self._stale, start)
-            np.matmul(problem.g, self._Rinv, out=self._f)
-            np.minimum(problem.upper, _DAQP_INF, out=self._bupper[nv:])
-            np.maximum(problem.lower, -_DAQP_INF, out=self._blower[nv:])
-            if start > 0:
-                self._model.update(f=self._f, A=self._M, bupper=self._bupper, blower=self._blower)
-            else:
-                self._model.update(f=self._f, bupper=self._bupper, blower=self._blower)
-            return
         if self._stale:  # rows transformed under a promise: transform them again
             stale, self._stale = self._stale, 0
             self._A[:stale] = problem.A[:stale]

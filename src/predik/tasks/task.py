@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike
 from ..exceptions import InvalidInputError, WorkspaceError
 from ..robots.base import Robot
 from ..validation import FloatArray, as_float_array
-from .reference import CartesianReference
+from .reference import CartesianReference, SampledReference
 
 _AXES = "xyz"
 
@@ -81,6 +81,28 @@ class Task(ABC):
         """
         check_clock(sigma)
         return self.error(q0, sigma), self.desired_velocity(sigma + offsets), self.jacobian(q_lin)
+
+    def cycle_terms_on_grid(
+        self,
+        q0: FloatArray,
+        q_lin: FloatArray,
+        sample_time: float,
+        index: int,
+        steps: np.ndarray,
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`cycle_terms` at ``σ = index T`` with offsets ``steps T`` (all on the grid k T).
+
+        Args:
+            q0: Measured joint positions, shape ``(n,)``.
+            q_lin: Linearisation points, shape ``(c, n)``.
+            sample_time: T [s].
+            index: σ / T, a non-negative integer.
+            steps: The offsets over T, non-negative increasing integers, shape ``(c,)``.
+
+        A task may read its reference from a table of the samples k T
+        (:class:`~predik.tasks.reference.SampledReference`); the default evaluates it.
+        """
+        return self.cycle_terms(q0, q_lin, index * sample_time, steps * sample_time)
 
     def check_workspace(self) -> None:  # noqa: B027 - optional hook
         """Raise :class:`~predik.exceptions.WorkspaceError` if the reference leaves reach.
@@ -147,6 +169,7 @@ class PositionTask(Task):
         self.dim = len(self._rows)
         self.position_rows = tuple(range(self.dim))
         self.duration = reference.duration
+        self._samples: dict[float, SampledReference] = {}  # by sample time
 
     def __repr__(self) -> str:
         return f"PositionTask(robot={self.robot!r}, reference={self.reference!r})"
@@ -177,12 +200,36 @@ class PositionTask(Task):
         """
         check_clock(sigma)
         p, v = self.reference.position_and_velocity(instants(sigma, offsets))
+        return self._linearized(q0, q_lin, p[0], v[1:])
+
+    def cycle_terms_on_grid(
+        self,
+        q0: FloatArray,
+        q_lin: FloatArray,
+        sample_time: float,
+        index: int,
+        steps: np.ndarray,
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`cycle_terms` with x_d and ẋ_d read from a :class:`SampledReference`.
+
+        See :meth:`Task.cycle_terms_on_grid`; the table of each sample time is kept by the task.
+        """
+        samples = self._samples.get(sample_time)
+        if samples is None:
+            samples = self._samples[sample_time] = SampledReference(self.reference, sample_time)
+        position, velocity = samples.at(index, steps)
+        return self._linearized(q0, q_lin, position, velocity)
+
+    def _linearized(
+        self, q0: FloatArray, q_lin: FloatArray, position: FloatArray, velocity: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Error ``x_d(σ) - f(q0)``, ẋ_d and J(q_lin) on the selected axes, one kinematic pass."""
         x, J = self.robot.position_and_jacobian(np.concatenate((q0[None, :], q_lin)))
-        error = p[0] - x[0]
+        error = position - x[0]
         if self._all_rows:
-            return error, v[1:], J[1:]
+            return error, velocity, J[1:]
         rows = list(self._rows)
-        return error[rows], v[1:, rows], J[1:, rows, :]
+        return error[rows], velocity[:, rows], J[1:, rows, :]
 
     def desired_acceleration(self, t: ArrayLike) -> FloatArray:
         """ẍ_d(t) on the selected axes."""
