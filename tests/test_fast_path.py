@@ -184,7 +184,7 @@ def test_planar_cycle_terms_match_the_closed_form(axes: str | None, sigma: float
         return np.column_stack((np.cos(theta), 2.0 + np.sin(theta)))
 
     q_lin = q0 + np.linspace(-0.5, 0.7, offsets.size)[:, None] * np.array([1.0, -0.3, 0.8, 0.2])
-    error, feedforward, jacobian = task.cycle_terms(q0, q_lin, sigma, offsets)
+    error, feedforward, jacobian = task.cycle_terms(np.vstack((q0, q_lin)), sigma, offsets)
     assert error.shape == (len(rows),)
     assert feedforward.shape == (offsets.size, len(rows))
     assert jacobian.shape == (offsets.size, len(rows), 4)
@@ -207,11 +207,11 @@ def test_cycle_terms_reject_a_clock_that_is_not_finite() -> None:
 
     task = get_builtin("paper-planar4").task
     q0, offsets = np.zeros(4), np.array([0.001])
-    q_lin = q0[None, :]
+    configurations = np.vstack((q0, q0))
     with pytest.raises(InvalidInputError, match=re.escape("t contains NaN at index ()")):
-        task.cycle_terms(q0, q_lin, float("nan"), offsets)
+        task.cycle_terms(configurations, float("nan"), offsets)
     with pytest.raises(InvalidInputError, match=re.escape("t must be finite, got inf at index ()")):
-        task.cycle_terms(q0, q_lin, float("inf"), offsets)
+        task.cycle_terms(configurations, float("inf"), offsets)
 
 
 @pytest.mark.parametrize(
@@ -260,7 +260,7 @@ def test_pose_cycle_terms_match_pinocchio_and_scipy(
     linear = [0, 1, 2] if axes is None else [0, 2]
     angular = [0, 1, 2] if rotation_axes is None else [1]
     q_lin = q0 + np.outer(np.linspace(-0.2, 0.3, offsets.size), np.ones(7))
-    error, feedforward, jacobian = task.cycle_terms(q0, q_lin, sigma, offsets)
+    error, feedforward, jacobian = task.cycle_terms(np.vstack((q0, q_lin)), sigma, offsets)
     rows = linear + [3 + i for i in angular]
 
     def pose_at(q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -190,7 +190,8 @@ class PredictiveController(Controller):
         self._z = np.zeros(model.n_state + n)  # [ξ0; u_prev]
         self._z_state = self._z[: n * k].reshape(n, k)  # views
         self._z_command = self._z[n * k :]
-        self._q_lin = np.zeros((c, n))
+        self._configurations = np.zeros((c + 1, n))  # [q0; q̂_1 … q̂_c] for the task
+        self._q_lin = self._configurations[1:]  # a view: the linearisation points of (33)
         self._stacked = np.zeros((k + c, n))  # [ξ0ᵀ; plan]
         self.plan = self._stacked[k:]  # a view
         # Views of the preallocated QP written every cycle.
@@ -256,7 +257,7 @@ class PredictiveController(Controller):
         if state is None:
             raise InvalidInputError(f"state contains NaN or inf: {np.asarray(xi).tolist()}")
         self._load_state(state)
-        if not self._write_task_rows(state, t):
+        if not self._write_task_rows(t):
             raise InvalidInputError("the task rows are not finite (kinematics returned NaN or inf)")
         return self.problem
 
@@ -264,12 +265,13 @@ class PredictiveController(Controller):
         """Write z = [ξ0; u_prev], the gradient N z + g0 and the bound rows' bounds (36)."""
         self._z_state[:] = state
         self._stacked[: self.order] = state.T
+        self._configurations[0] = state[:, 0]
         np.matmul(self._affine, self._z, out=self._affine_z)  # [N z; -M z]
         np.add(self._g_shift, self._g0, out=self.problem.g)
         np.add(self.rows.lower, self._row_shift, out=self._row_lower)
         np.add(self.rows.upper, self._row_shift, out=self._row_upper)
 
-    def _write_task_rows(self, state: FloatArray, t: float) -> bool:
+    def _write_task_rows(self, t: float) -> bool:
         """A_eq = J*(q̂) F_1c and b_eq = ẋ_ref - J*(q̂) L_1c ξ0 of (33); False if not finite."""
         sigma = t - self._delay  # task clock
         # Along the horizon the task clock is predicted to run at the last applied rate.
@@ -284,12 +286,12 @@ class PredictiveController(Controller):
             and abs(sigma - index * self.sample_time) <= 1e-9 * self.sample_time
         ):
             error, feedforward, J = self.task.cycle_terms_on_grid(
-                state[:, 0], self._q_lin, self.sample_time, index, self._steps
+                self._configurations, self.sample_time, index, self._steps
             )
         else:
             ends = self.model.grid.control_ends
             offsets = ends if self._scaling == 1.0 else self._scaling * ends
-            error, feedforward, J = self.task.cycle_terms(state[:, 0], self._q_lin, sigma, offsets)
+            error, feedforward, J = self.task.cycle_terms(self._configurations, sigma, offsets)
         self._feedforward = feedforward
         if self._A_eq_blocks is not None:
             self._A_eq_blocks[:] = J
@@ -414,7 +416,7 @@ class PredictiveController(Controller):
         self._remember(state)  # a failure this cycle brakes from the measurement
         iterations, solve_time, solves, scaling = 0, 0.0, 0, 1.0
         for sweep in range(1 + self.config.relinearize):
-            if not self._write_task_rows(state, t):
+            if not self._write_task_rows(t):
                 return self._fault(
                     "kinematics returned NaN or inf", start, solve_time, iterations, solves
                 )

@@ -54,15 +54,15 @@ class PlanarArm:
         return np.add.accumulate(q, axis=-1)  # the ufunc method: a third of np.cumsum's time
 
     def _trig(self, phi: FloatArray) -> FloatArray:
-        """``[cos φ; sin φ]``, shape ``(..., 2, n)``."""
+        """``[sin φ; cos φ]``, shape ``(..., 2, n)``."""
         trig = np.empty((*phi.shape[:-1], 2, self.n_joints))
-        np.cos(phi, out=trig[..., 0, :])
-        np.sin(phi, out=trig[..., 1, :])
+        np.sin(phi, out=trig[..., 0, :])
+        np.cos(phi, out=trig[..., 1, :])
         return trig
 
     def position(self, q: FloatArray) -> FloatArray:
         """End-effector position, shape ``(..., 2)``."""
-        return self._trig(self._angles(np.asarray(q, dtype=float))) @ self.link_lengths
+        return self.position_and_jacobian(q)[0].copy()
 
     def joint_positions(self, q: FloatArray) -> FloatArray:
         """Positions of the base, every joint and the end effector, shape ``(..., n + 1, 2)``."""
@@ -76,19 +76,20 @@ class PlanarArm:
         return self._jacobian(self._trig(self._angles(np.asarray(q, dtype=float))))
 
     def _jacobian(self, trig: FloatArray) -> FloatArray:
-        """J from ``[cos φ; sin φ]``: ``trig S = [∂y/∂q; -∂x/∂q]``, rows swapped, first negated.
+        """J from ``[sin φ; cos φ]``: ``trig S = [-∂x/∂q; ∂y/∂q]``, its first row negated.
 
         The suffix sums over the links j >= i are one product with the suffix matrix S.
         """
-        return (trig @ self._suffix)[..., ::-1, :] * self._signs
+        return (trig @ self._suffix) * self._signs
 
     def position_and_jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """f(q) and J(q) from one cosine and one sine of the link angles (the per-cycle path).
 
-        Both agree with :meth:`position` and :meth:`position_jacobian` to the last bit.
+        Both agree with :meth:`position` and :meth:`position_jacobian` to the last bit; the
+        position is a view (``[sin φ; cos φ] l = [y, x]``, reversed).
         """
         trig = self._trig(self._angles(np.asarray(q, dtype=float)))
-        return trig @ self.link_lengths, self._jacobian(trig)
+        return (trig @ self.link_lengths)[..., ::-1], self._jacobian(trig)
 
     def position_bias_acceleration(self, q: FloatArray, qd: FloatArray) -> FloatArray:
         r"""J̇ q̇ = -Σ_j l_j \dot\varphi_j^2 [cos φ_j, sin φ_j], shape ``(..., 2)``."""

@@ -146,9 +146,9 @@ class PoseTask(Task):
         return np.concatenate((v, w), axis=-1)
 
     def cycle_terms(
-        self, q0: FloatArray, q_lin: FloatArray, sigma: float, offsets: FloatArray
+        self, configurations: FloatArray, sigma: float, offsets: FloatArray
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Error at σ, ``[ṗ_d; ω_d]`` at σ + offsets and J(q_lin).
+        """Error at σ, ``[ṗ_d; ω_d]`` at σ + offsets and J(q̂_i).
 
         See :meth:`~predik.tasks.task.Task.cycle_terms`. One forward kinematics at q0 and one
         scalar log map give the error; both references are evaluated once, at
@@ -158,14 +158,14 @@ class PoseTask(Task):
         times = instants(sigma, offsets)
         p_d, v = self.position.position_and_velocity(times)
         R_d, w = self.orientation.rotation_and_rate(times)
-        p, R = self.robot.frame_pose(q0)
+        p, R = self.robot.frame_pose(configurations[0])
         full = np.empty(6)
         np.subtract(p_d[0], p, out=full[:3])
         full[3:] = so3_log_one(R_d[0] @ R.T)
         feedforward = np.empty((offsets.shape[0], 6))
         feedforward[:, :3] = v[1:]
         feedforward[:, 3:] = w[1:]
-        jacobian = self.jacobian(q_lin)
+        jacobian = self.jacobian(configurations[1:])
         if self._all_rows:
             return full, feedforward, jacobian
         return full[self._rows], feedforward[:, self._rows], jacobian

@@ -57,19 +57,19 @@ class Task(ABC):
         """J̇(q, q̇) q̇, shape ``(..., m)``."""
 
     def cycle_terms(
-        self, q0: FloatArray, q_lin: FloatArray, sigma: float, offsets: FloatArray
+        self, configurations: FloatArray, sigma: float, offsets: FloatArray
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """What one predictive cycle needs from the task, in one call.
 
         Args:
-            q0: Measured joint positions, shape ``(n,)``.
-            q_lin: Linearisation points of (33) at the control instants, shape ``(c, n)``.
+            configurations: ``[q0; q̂_1; …; q̂_c]``, shape ``(c + 1, n)``: the measured joint
+                positions, then the linearisation points of (33) at the control instants.
             sigma: Task clock σ [s] of the cycle.
             offsets: Times after σ of the control instants [s], shape ``(c,)``.
 
         Returns:
             The error ``x_d(σ) ⊖ f(q0)``, shape ``(m,)``; the feed-forward velocities
-            ``ẋ_d(σ + offsets)`` of (33), shape ``(c, m)``; the Jacobians ``J(q_lin)``,
+            ``ẋ_d(σ + offsets)`` of (33), shape ``(c, m)``; the Jacobians ``J(q̂_i)``,
             shape ``(c, m, n)``.
 
         Raises:
@@ -80,21 +80,16 @@ class Task(ABC):
         one pass.
         """
         check_clock(sigma)
+        q0, q_lin = configurations[0], configurations[1:]
         return self.error(q0, sigma), self.desired_velocity(sigma + offsets), self.jacobian(q_lin)
 
     def cycle_terms_on_grid(
-        self,
-        q0: FloatArray,
-        q_lin: FloatArray,
-        sample_time: float,
-        index: int,
-        steps: np.ndarray,
+        self, configurations: FloatArray, sample_time: float, index: int, steps: np.ndarray
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """:meth:`cycle_terms` at ``σ = index T`` with offsets ``steps T`` (all on the grid k T).
 
         Args:
-            q0: Measured joint positions, shape ``(n,)``.
-            q_lin: Linearisation points, shape ``(c, n)``.
+            configurations: ``[q0; q̂_1; …; q̂_c]``, shape ``(c + 1, n)``.
             sample_time: T [s].
             index: σ / T, a non-negative integer.
             steps: The offsets over T, non-negative increasing integers, shape ``(c,)``.
@@ -102,7 +97,7 @@ class Task(ABC):
         A task may read its reference from a table of the samples k T
         (:class:`~predik.tasks.reference.SampledReference`); the default evaluates it.
         """
-        return self.cycle_terms(q0, q_lin, index * sample_time, steps * sample_time)
+        return self.cycle_terms(configurations, index * sample_time, steps * sample_time)
 
     def check_workspace(self) -> None:  # noqa: B027 - optional hook
         """Raise :class:`~predik.exceptions.WorkspaceError` if the reference leaves reach.
@@ -189,26 +184,21 @@ class PositionTask(Task):
         return self.reference.evaluate(t)[1][..., self._rows]
 
     def cycle_terms(
-        self, q0: FloatArray, q_lin: FloatArray, sigma: float, offsets: FloatArray
+        self, configurations: FloatArray, sigma: float, offsets: FloatArray
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Error at σ, ẋ_d at σ + offsets and J(q_lin): one reference and one kinematic pass.
+        """Error at σ, ẋ_d at σ + offsets and J(q̂_i): one reference and one kinematic pass.
 
         See :meth:`Task.cycle_terms`; x_d and ẋ_d come from
         :meth:`~predik.tasks.reference.CartesianReference.position_and_velocity` at the
-        c + 1 instants ``[σ, σ + offsets]``, f(q0) and J(q_lin) from the robot's
-        ``position_and_jacobian`` at the c + 1 configurations ``[q0; q_lin]``.
+        c + 1 instants ``[σ, σ + offsets]``, f(q0) and J(q̂_i) from the robot's
+        ``position_and_jacobian`` at the c + 1 configurations.
         """
         check_clock(sigma)
         p, v = self.reference.position_and_velocity(instants(sigma, offsets))
-        return self._linearized(q0, q_lin, p[0], v[1:])
+        return self._linearized(configurations, p[0], v[1:])
 
     def cycle_terms_on_grid(
-        self,
-        q0: FloatArray,
-        q_lin: FloatArray,
-        sample_time: float,
-        index: int,
-        steps: np.ndarray,
+        self, configurations: FloatArray, sample_time: float, index: int, steps: np.ndarray
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """:meth:`cycle_terms` with x_d and ẋ_d read from a :class:`SampledReference`.
 
@@ -218,13 +208,13 @@ class PositionTask(Task):
         if samples is None:
             samples = self._samples[sample_time] = SampledReference(self.reference, sample_time)
         position, velocity = samples.at(index, steps)
-        return self._linearized(q0, q_lin, position, velocity)
+        return self._linearized(configurations, position, velocity)
 
     def _linearized(
-        self, q0: FloatArray, q_lin: FloatArray, position: FloatArray, velocity: FloatArray
+        self, configurations: FloatArray, position: FloatArray, velocity: FloatArray
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Error ``x_d(σ) - f(q0)``, ẋ_d and J(q_lin) on the selected axes, one kinematic pass."""
-        x, J = self.robot.position_and_jacobian(np.concatenate((q0[None, :], q_lin)))
+        """Error ``x_d(σ) - f(q0)``, ẋ_d and J(q̂_i) on the selected axes, one kinematic pass."""
+        x, J = self.robot.position_and_jacobian(configurations)
         error = position - x[0]
         if self._all_rows:
             return error, velocity, J[1:]
