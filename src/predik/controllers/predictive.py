@@ -133,7 +133,6 @@ class PredictiveController(Controller):
                 f"the cost {self.config.cost!r} must make every input count (a positive definite "
                 "Hessian); add an input term, e.g. + InputEffort(5e-3)"
             ) from error
-        self._g0 = cost.g0
         blocks = state_bound_rows(
             model, bounds, soft_beyond_control_horizon=self.config.soft_beyond_control_horizon
         )
@@ -157,20 +156,27 @@ class PredictiveController(Controller):
         self._steps = steps.astype(np.intp) if on_grid else None
         K = self.config.clik_gain
         self._clik = K * np.exp(-K * ends)[:, None]  # K e^{-K b_i}, (c, 1)
-        # g = N z + g0 and the bound rows' shift M z of (36) from one product with z.
-        self._affine = np.vstack((cost.N, -self.rows.M))
-        self._affine_z = np.empty(self._affine.shape[0])
         # Preallocated QP: equality rows (c m) first, then the bound rows.
         n_eq = c * m
         A = np.zeros((n_eq + self.rows.n_rows, model.n_input))
         A[n_eq:] = self.rows.G
         soft = np.concatenate((np.zeros(n_eq, bool), self.rows.soft))
+        # g, lower and upper are views of one buffer [g; lower; upper], which is affine in z:
+        # g = N z + g0 and the bound rows' bounds (36) rows.lower/upper - M z, one product and
+        # one sum per cycle (the task rows' part, zero here, is written afterwards).
+        nv, n_rows = model.n_input, A.shape[0]
+        zeros = np.zeros((n_eq, model.n_state + n))
+        self._affine = np.vstack((cost.N, zeros, -self.rows.M, zeros, -self.rows.M))
+        self._affine0 = np.concatenate(
+            (cost.g0, np.zeros(n_eq), self.rows.lower, np.zeros(n_eq), self.rows.upper)
+        )
+        self._affine_out = np.zeros(nv + 2 * n_rows)
         self.problem = QuadraticProgram(
             cost.H.copy(),
-            cost.g0.copy(),
+            self._affine_out[:nv],
             A,
-            np.zeros(A.shape[0]),
-            np.zeros(A.shape[0]),
+            self._affine_out[nv : nv + n_rows],
+            self._affine_out[nv + n_rows :],
             lb.copy(),
             ub.copy(),
             n_eq,
@@ -195,7 +201,6 @@ class PredictiveController(Controller):
         self._stacked = np.zeros((k + c, n))  # [ξ0ᵀ; plan]
         self.plan = self._stacked[k:]  # a view
         # Views of the preallocated QP written every cycle.
-        nv = model.n_input
         problem = self.problem
         self._A_eq = problem.A[:n_eq].reshape(c, m, c, n)
         # k = 1: F_1c = I, A_eq is block diagonal (J_i in block (i, i), zeros elsewhere, which
@@ -210,8 +215,6 @@ class PredictiveController(Controller):
         self._b_eq = problem.upper[:n_eq].reshape(c, m)
         self._b_eq_lower = problem.lower[:n_eq]
         self._b_eq_flat = problem.upper[:n_eq]
-        self._row_lower, self._row_upper = problem.lower[n_eq:], problem.upper[n_eq:]
-        self._g_shift, self._row_shift = self._affine_z[:nv], self._affine_z[nv:]
         self._lb1, self._ub1 = problem.lb[:n], problem.ub[:n]
         self._started = False
 
@@ -266,10 +269,8 @@ class PredictiveController(Controller):
         self._z_state[:] = state
         self._stacked[: self.order] = state.T
         self._configurations[0] = state[:, 0]
-        np.matmul(self._affine, self._z, out=self._affine_z)  # [N z; -M z]
-        np.add(self._g_shift, self._g0, out=self.problem.g)
-        np.add(self.rows.lower, self._row_shift, out=self._row_lower)
-        np.add(self.rows.upper, self._row_shift, out=self._row_upper)
+        np.matmul(self._affine, self._z, out=self._affine_out)  # [g; lower; upper] - constants
+        self._affine_out += self._affine0
 
     def _write_task_rows(self, t: float) -> bool:
         """A_eq = J*(q̂) F_1c and b_eq = ẋ_ref - J*(q̂) L_1c ξ0 of (33); False if not finite."""
