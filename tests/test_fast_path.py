@@ -357,7 +357,7 @@ def test_sampled_reference_equals_the_evaluated_reference() -> None:
 
     T = 1e-3
     reference = CartesianReference(Circle([0.0, 2.0], 1.0), Trapezoidal(3.0, 0.5))
-    samples = SampledReference(reference, T, block=64)
+    samples = SampledReference(reference.position_and_velocity, T, block=64)
     steps = np.array([1, 2, 3, 5, 10, 30])
     windows = set()
     for index in [0, 1, 2, 40, 33, 34, 100, 5, 2990, 2999, 3500, 0]:
@@ -373,34 +373,40 @@ def test_sampled_reference_equals_the_evaluated_reference() -> None:
     assert len(windows) > 5  # the window did move
 
 
-@pytest.mark.parametrize("order", [1, 2])
-def test_cycles_on_the_grid_equal_the_evaluated_cycles(order: int) -> None:
-    """The table of samples changes nothing: same commands as evaluating the reference."""
-    from predik.tasks import PositionTask
+@pytest.mark.parametrize(
+    ("name", "order", "cycles"),
+    [("paper-planar4", 1, 1200), ("paper-planar4", 2, 1200), ("panda-circle", 2, 1200)],
+)
+def test_cycles_on_the_grid_equal_the_evaluated_cycles(name: str, order: int, cycles: int) -> None:
+    """The tables of samples change nothing: same commands as evaluating the references."""
+    import copy
+    from functools import partial
+
     from predik.tasks.task import Task
 
-    class Evaluated(PositionTask):
-        """The default Task.cycle_terms_on_grid: the reference evaluated every cycle."""
-
-        def cycle_terms_on_grid(self, *args):  # type: ignore[no-untyped-def]
-            return Task.cycle_terms_on_grid(self, *args)
-
-    scenario = get_builtin("paper-planar4")
+    if name == "panda-circle":
+        pytest.importorskip("pinocchio")
+    scenario = get_builtin(name)
     plain = scenario.task
-    evaluated = Evaluated(plain.robot, plain.reference)
+    evaluated = copy.copy(plain)
+    evaluated._samples = {}  # type: ignore[attr-defined]
+    # The default of Task: the references evaluated at index T and (index + steps) T.
+    evaluated.cycle_terms_on_grid = partial(Task.cycle_terms_on_grid, evaluated)  # type: ignore[method-assign]
     config = replace(scenario.predictive, order=order)
     controllers = [PredictiveController(t, scenario.bounds, config) for t in (plain, evaluated)]
-    plant = IntegratorPlant(order, 4, scenario.sample_time)
+    n = scenario.bounds.n_joints
+    plant = IntegratorPlant(order, n, scenario.sample_time)
     xi = scenario.initial_state(order)
     for ctrl in controllers:
         ctrl.reset(xi)
     worst, scale = 0.0, 1.0
-    for i in range(1200):  # past the first window of samples
+    for i in range(cycles):  # past the first window of samples
         t = i * scenario.sample_time
         table, direct = (ctrl.step(xi, t) for ctrl in controllers)
         assert table.level == direct.level
         worst = max(worst, float(np.abs(table.command - direct.command).max()))
         scale = max(scale, float(np.abs(direct.command).max()))
         xi = plant.advance(xi, table.command)
-    assert plain._samples  # the table was used
+    assert plain._samples  # type: ignore[attr-defined]  # the tables were used
+    assert not evaluated._samples  # type: ignore[attr-defined]
     assert worst <= 1e-9 * scale, (worst, scale)  # as the plain rebuild above

@@ -31,7 +31,7 @@ from ..exceptions import InvalidInputError
 from ..robots.base import Robot
 from ..validation import FloatArray
 from .orientation import FixedOrientation, OrientationReference, so3_log, so3_log_one
-from .reference import CartesianReference
+from .reference import CartesianReference, SampledReference
 from .task import Task, check_clock, check_reference_reachable, instants, parse_axes
 
 
@@ -118,6 +118,8 @@ class PoseTask(Task):
         self.position_rows = tuple(range(len(linear)))
         self.orientation_rows = tuple(range(len(linear), self.dim))
         self.duration = max(position.duration, orientation.duration)
+        # By sample time: the tables of the position and of the orientation reference.
+        self._samples: dict[float, tuple[SampledReference, SampledReference]] = {}
 
     def __repr__(self) -> str:
         return (
@@ -158,13 +160,43 @@ class PoseTask(Task):
         times = instants(sigma, offsets)
         p_d, v = self.position.position_and_velocity(times)
         R_d, w = self.orientation.rotation_and_rate(times)
+        return self._linearized(configurations, p_d[0], R_d[0], v[1:], w[1:])
+
+    def cycle_terms_on_grid(
+        self, configurations: FloatArray, sample_time: float, index: int, steps: np.ndarray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`cycle_terms` with both references read from :class:`SampledReference` tables.
+
+        See :meth:`~predik.tasks.task.Task.cycle_terms_on_grid`; the tables of each sample time
+        are kept by the task.
+        """
+        tables = self._samples.get(sample_time)
+        if tables is None:
+            tables = (
+                SampledReference(self.position.position_and_velocity, sample_time),
+                SampledReference(self.orientation.rotation_and_rate, sample_time),
+            )
+            self._samples[sample_time] = tables
+        p_d, v = tables[0].at(index, steps)
+        R_d, w = tables[1].at(index, steps)
+        return self._linearized(configurations, p_d, R_d, v, w)
+
+    def _linearized(
+        self,
+        configurations: FloatArray,
+        p_d: FloatArray,
+        R_d: FloatArray,
+        v: FloatArray,
+        w: FloatArray,
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``[p_d - p; Log(R_d Rᵀ)]`` at q0, ``[ṗ_d; ω_d]`` and J(q̂_i), on the selected rows."""
         p, R = self.robot.frame_pose(configurations[0])
         full = np.empty(6)
-        np.subtract(p_d[0], p, out=full[:3])
-        full[3:] = so3_log_one(R_d[0] @ R.T)
-        feedforward = np.empty((offsets.shape[0], 6))
-        feedforward[:, :3] = v[1:]
-        feedforward[:, 3:] = w[1:]
+        np.subtract(p_d, p, out=full[:3])
+        full[3:] = so3_log_one(R_d @ R.T)
+        feedforward = np.empty((v.shape[0], 6))
+        feedforward[:, :3] = v
+        feedforward[:, 3:] = w
         jacobian = self.jacobian(configurations[1:])
         if self._all_rows:
             return full, feedforward, jacobian

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -67,53 +68,62 @@ class CartesianReference:
 
 
 class SampledReference:
-    """``x_d`` and ``ẋ_d`` of a reference at the multiples ``k T`` of a sample time, memoised.
+    """A reference's values and rates at the multiples ``k T`` of a sample time, memoised.
 
     The predictive controller needs the reference at ``σ`` and at ``σ + b_i`` every cycle; when
     σ and every b_i are multiples of the sample time T (the nominal case: no task scaling, the
     grids of :mod:`predik.timegrid`), those are samples of one table. The table holds a window
-    of ``block`` consecutive samples, computed by :meth:`CartesianReference.position_and_velocity`
-    at ``t = k T``; a request outside it recomputes the window from the requested sample on
-    (about once every ``block - c_max`` cycles, so memory stays flat over any run), and a cycle
-    reads its c + 1 samples instead of evaluating the path and the timing law.
+    of ``block`` consecutive samples computed by ``evaluate`` at ``t = k T``; a request outside
+    it recomputes the window from the requested sample on (about once every ``block - c_max``
+    cycles, so memory stays flat over any run), and a cycle reads its c + 1 samples instead of
+    evaluating the path and the timing law.
 
     Args:
-        reference: The reference.
+        evaluate: Unvalidated evaluation at an array of times, e.g.
+            :meth:`CartesianReference.position_and_velocity` (x_d, ẋ_d) or an orientation's
+            ``rotation_and_rate`` (R_d, ω_d); each result has the times as its first axis.
         sample_time: T [s].
         block: Samples per window (at least twice the largest offset is used).
     """
 
-    def __init__(self, reference: CartesianReference, sample_time: float, block: int = 1024):
-        self.reference = reference
+    def __init__(
+        self,
+        evaluate: Callable[[FloatArray], tuple[FloatArray, FloatArray]],
+        sample_time: float,
+        block: int = 1024,
+    ) -> None:
+        self.evaluate = evaluate
         self.sample_time = float(sample_time)
         self.block = int(block)
         self._first = 0  # sample of row 0 of the window
-        self._position: FloatArray = np.zeros((0, reference.dim))
-        self._velocity: FloatArray = np.zeros((0, reference.dim))
+        self._count = 0
+        self._values: FloatArray = np.zeros(0)
+        self._rates: FloatArray = np.zeros(0)
 
     def __repr__(self) -> str:
-        return f"SampledReference({self.reference!r}, sample_time={self.sample_time})"
+        name = getattr(self.evaluate, "__qualname__", repr(self.evaluate))
+        return f"SampledReference({name}, sample_time={self.sample_time})"
 
     @property
     def window(self) -> tuple[int, int]:
         """Samples held, ``(first, stop)``: k = first … stop - 1."""
-        return self._first, self._first + int(self._position.shape[0])
+        return self._first, self._first + self._count
 
     def at(self, index: int, steps: np.ndarray) -> tuple[FloatArray, FloatArray]:
-        """``x_d(index T)``, shape ``(dim,)``, and ``ẋ_d((index + steps) T)``, ``(c, dim)``.
+        """The value at ``index T`` and the rates at ``(index + steps) T`` (first axis c).
 
         Args:
             index: Sample of σ, ``>= 0``.
             steps: Non-negative integer offsets of the control instants, increasing.
         """
         row = index - self._first
-        if row < 0 or row + int(steps[-1]) >= self._position.shape[0]:
+        if row < 0 or row + int(steps[-1]) >= self._count:
             self._load(index, max(self.block, 2 * (int(steps[-1]) + 1)))
             row = 0
-        return self._position[row], self._velocity.take(steps + row, axis=0)
+        return self._values[row], self._rates.take(steps + row, axis=0)
 
     def _load(self, first: int, count: int) -> None:
         """Compute the window of ``count`` samples from ``first`` on."""
         times = np.arange(first, first + count) * self.sample_time
-        self._position, self._velocity = self.reference.position_and_velocity(times)
-        self._first = first
+        self._values, self._rates = self.evaluate(times)
+        self._first, self._count = first, count

@@ -206,7 +206,8 @@ class PositionTask(Task):
         """
         samples = self._samples.get(sample_time)
         if samples is None:
-            samples = self._samples[sample_time] = SampledReference(self.reference, sample_time)
+            samples = SampledReference(self.reference.position_and_velocity, sample_time)
+            self._samples[sample_time] = samples
         position, velocity = samples.at(index, steps)
         return self._linearized(configurations, position, velocity)
 
