@@ -80,6 +80,15 @@ def test_batched_shapes(n: int, rng: np.random.Generator) -> None:
         np.testing.assert_allclose(bias[i], arm.position_bias_acceleration(qs[i], qd[i]))
     grid = rng.uniform(-np.pi, np.pi, (3, 4, n))
     assert arm.position_jacobian(grid).shape == (3, 4, 2, n)
+    # The fused pass of the controllers: the same numbers, to the last bit (the CLIK error of a
+    # task met exactly must be exactly zero), for every batch shape.
+    for batch in (qs[0], qs, grid):
+        position, jacobian = arm.position_and_jacobian(batch)
+        np.testing.assert_array_equal(position, arm.position(batch))
+        np.testing.assert_array_equal(jacobian, arm.position_jacobian(batch))
+    position, jacobian = arm.position_and_jacobian(qs)
+    np.testing.assert_array_equal(position[3], arm.position(qs[3]))  # batch row = single
+    np.testing.assert_allclose(position[3], planar_fk(qs[3], arm.link_lengths), atol=1e-13)
     assert arm.joint_positions(grid).shape == (3, 4, n + 1, 2)
     np.testing.assert_allclose(arm.joint_positions(grid)[..., -1, :], arm.position(grid))
 

@@ -197,7 +197,7 @@ class Controller(ABC):
         shape = self._state_shape
         if state.shape != shape[1]:
             raise InvalidInputError(f"state must have shape {shape[1]}, got {state.shape}")
-        if not np.isfinite(state).all():
+        if not np.logical_and.reduce(np.isfinite(state)):  # (.all() goes through Python)
             return None
         return state.reshape(shape[0])
 

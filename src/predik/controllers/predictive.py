@@ -305,9 +305,13 @@ class PredictiveController(Controller):
             free_velocity = self._L1c @ self._stacked[: self.order]  # (c, n)
             b_eq -= np.matmul(J, free_velocity[:, :, None])[..., 0]  # J_i (L_1c ξ0)_i
         self._b_eq_lower[:] = self._b_eq_flat
-        # A_eq is J_i times finite constants, b_eq holds the error, ẋ_d and J: one sum each
-        # tells if anything is NaN or inf (sums of finite kinematics cannot overflow).
-        return math.isfinite(np.add.reduce(J, None) + np.add.reduce(b_eq, None))
+        # A_eq is J_i times finite constants and b_eq holds the error and ẋ_d, so a sum of J
+        # and one of b_eq tell if anything is NaN or inf (sums of finite kinematics cannot
+        # overflow). For k >= 2 b_eq also holds J_i (L_1c ξ0)_i, NaN for a NaN or inf J_i even
+        # at rest (0 · NaN, 0 · inf): its sum alone tells.
+        if self._free_velocity:
+            return math.isfinite(np.add.reduce(self._b_eq_flat))
+        return math.isfinite(np.add.reduce(J, None) + np.add.reduce(self._b_eq_flat))
 
     def solve(self, problem: QuadraticProgram | None = None) -> CycleSolution:
         """Solve the cycle's QP with the fallbacks of DESIGN.md §3.

@@ -39,9 +39,14 @@ class PlanarArm:
             )
         self.link_lengths = readonly(lengths)
         self.n_joints = int(lengths.size)
-        # Suffix sums as one product: (trig @ S)_i = Σ_{j >= i} l_j trig_j, S[j, i] = l_j [j >= i].
-        self._suffix = readonly(np.tril(np.ones((self.n_joints, self.n_joints))) * lengths[:, None])
-        self._signs = readonly(np.array([[-1.0], [1.0]]))
+        # J as one product [sin φ, cos φ] W, W = [[-S, 0], [0, S]] (2n, 2n), with the suffix sums
+        # (trig S)_i = Σ_{j >= i} l_j trig_j, S[j, i] = l_j [j >= i]: [∂x/∂q, ∂y/∂q].
+        n = self.n_joints
+        suffix = np.tril(np.ones((n, n))) * lengths[:, None]
+        kinematics = np.zeros((2 * n, 2 * n))
+        kinematics[:n, :n] = -suffix
+        kinematics[n:, n:] = suffix
+        self._kinematics = readonly(kinematics)
 
     def __repr__(self) -> str:
         return f"PlanarArm(link_lengths={self.link_lengths.tolist()})"
@@ -52,13 +57,6 @@ class PlanarArm:
                 f"q must have {self.n_joints} entries in its last axis, got shape {q.shape}"
             )
         return np.add.accumulate(q, axis=-1)  # the ufunc method: a third of np.cumsum's time
-
-    def _trig(self, phi: FloatArray) -> FloatArray:
-        """``[sin φ; cos φ]``, shape ``(..., 2, n)``."""
-        trig = np.empty((*phi.shape[:-1], 2, self.n_joints))
-        np.sin(phi, out=trig[..., 0, :])
-        np.cos(phi, out=trig[..., 1, :])
-        return trig
 
     def position(self, q: FloatArray) -> FloatArray:
         """End-effector position, shape ``(..., 2)``."""
@@ -73,23 +71,23 @@ class PlanarArm:
 
     def position_jacobian(self, q: FloatArray) -> FloatArray:
         """Jacobian ∂f/∂q, shape ``(..., 2, n)``."""
-        return self._jacobian(self._trig(self._angles(np.asarray(q, dtype=float))))
-
-    def _jacobian(self, trig: FloatArray) -> FloatArray:
-        """J from ``[sin φ; cos φ]``: ``trig S = [-∂x/∂q; ∂y/∂q]``, its first row negated.
-
-        The suffix sums over the links j >= i are one product with the suffix matrix S.
-        """
-        return (trig @ self._suffix) * self._signs
+        return self.position_and_jacobian(q)[1].copy()
 
     def position_and_jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """f(q) and J(q) from one cosine and one sine of the link angles (the per-cycle path).
+        """f(q) and J(q) from one sine, one cosine and two products (the per-cycle path).
 
-        Both agree with :meth:`position` and :meth:`position_jacobian` to the last bit; the
-        position is a view (``[sin φ; cos φ] l = [y, x]``, reversed).
+        :meth:`position` and :meth:`position_jacobian` return copies of these (so the three
+        agree to the last bit); here both are views of the product's result.
         """
-        trig = self._trig(self._angles(np.asarray(q, dtype=float)))
-        return (trig @ self.link_lengths)[..., ::-1], self._jacobian(trig)
+        phi = self._angles(np.asarray(q, dtype=float))
+        n, lead = self.n_joints, phi.shape[:-1]
+        trig = np.empty((*lead, 2 * n))  # [sin φ, cos φ]
+        np.sin(phi, out=trig[..., :n])
+        np.cos(phi, out=trig[..., n:])
+        # f = [sin φ; cos φ] l = [y, x] reversed: a product per configuration, the same for a
+        # batch as for one configuration (the CLIK error of a task met exactly stays 0).
+        position = (trig.reshape(*lead, 2, n) @ self.link_lengths)[..., ::-1]
+        return position, (trig @ self._kinematics).reshape(*lead, 2, n)
 
     def position_bias_acceleration(self, q: FloatArray, qd: FloatArray) -> FloatArray:
         r"""J̇ q̇ = -Σ_j l_j \dot\varphi_j^2 [cos φ_j, sin φ_j], shape ``(..., 2)``."""
