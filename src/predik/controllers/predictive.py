@@ -199,7 +199,8 @@ class PredictiveController(Controller):
         self._configurations = np.zeros((c + 1, n))  # [q0; q̂_1 … q̂_c] for the task
         self._q_lin = self._configurations[1:]  # a view: the linearisation points of (33)
         self._stacked = np.zeros((k + c, n))  # [ξ0ᵀ; plan]
-        self.plan = self._stacked[k:]  # a view
+        self.plan = self._stacked[k:]  # views
+        self._plan_flat, self._first_input = self.plan.reshape(-1), self.plan[0]
         # Views of the preallocated QP written every cycle.
         problem = self.problem
         self._A_eq = problem.A[:n_eq].reshape(c, m, c, n)
@@ -444,13 +445,13 @@ class PredictiveController(Controller):
                     solves,
                 )
             nv = self.problem.n_variables
-            self.plan[:] = x[:nv].reshape(self._c, self._n)
+            self._plan_flat[:] = x[:nv]
             scaling = float(np.clip(x[nv], 0.0, 1.0)) if x.size > nv else 1.0
             if sweep < self.config.relinearize:
                 # Re-linearise at the positions the new plan predicts at b_i.
                 np.matmul(self._to_control, self._stacked, out=self._q_lin)
         # The solver meets the box to its tolerance (1e-6); the applied command meets it exactly.
-        command = np.maximum(self.plan[0], self._lb1)
+        command = np.maximum(self._first_input, self._lb1)
         np.minimum(command, self._ub1, out=command)
         # The next cycle linearises at the positions this plan predicts at T + b_i.
         np.matmul(self._to_next, self._stacked, out=self._q_lin)

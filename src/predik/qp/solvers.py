@@ -180,6 +180,8 @@ class DaqpSolver(QPSolver):
         self._f = problem.g @ self._Rinv  # R^{-T} g, (nv,)
         self._bupper = np.empty(nv + n_rows)
         self._blower = np.empty(nv + n_rows)
+        self._bupper_rows, self._blower_rows = self._bupper[nv:], self._blower[nv:]  # views
+        self._M_changing: FloatArray | None = None
         self._write_bounds(problem)
         sense = np.zeros(nv + n_rows, dtype=np.int32)
         sense[nv : nv + problem.n_eq] = _SENSE_EQUALITY
@@ -195,12 +197,16 @@ class DaqpSolver(QPSolver):
         They change every cycle, so they are transformed without comparing them first
         (``self._A`` is then not their mirror: a later unpromised call transforms them again).
         """
-        nv, start = problem.n_variables, self._constant_from
+        start = self._constant_from
         np.matmul(problem.g, self._Rinv, out=self._f)
-        np.minimum(problem.upper, _DAQP_INF, out=self._bupper[nv:])
-        np.maximum(problem.lower, -_DAQP_INF, out=self._blower[nv:])
+        np.minimum(problem.upper, _DAQP_INF, out=self._bupper_rows)
+        np.maximum(problem.lower, -_DAQP_INF, out=self._blower_rows)
         if start:
-            np.matmul(problem.A[:start], self._Rinv, out=self._M[nv : nv + start])
+            rows = self._M_changing  # a view of the LDP rows written under the promise
+            if rows is None or rows.shape[0] != start:
+                nv = self._M.shape[1]
+                rows = self._M_changing = self._M[nv : nv + start]
+            np.matmul(problem.A[:start], self._Rinv, out=rows)
             self._stale = max(self._stale, start)
             self._model.update(f=self._f, A=self._M, bupper=self._bupper, blower=self._blower)
         else:
