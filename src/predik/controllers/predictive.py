@@ -285,7 +285,8 @@ class PredictiveController(Controller):
             self._steps is not None
             and self._scaling == 1.0
             and index >= 0
-            and abs(sigma - index * self.sample_time) <= 1e-9 * self.sample_time
+            # a whole sample up to rounding (t = j T accumulated over hours included)
+            and abs(sigma - index * self.sample_time) <= 1e-9 * self.sample_time + 1e-15 * sigma
         ):
             error, feedforward, J = self.task.cycle_terms_on_grid(
                 self._configurations, self.sample_time, index, self._steps
@@ -414,7 +415,12 @@ class PredictiveController(Controller):
         )
 
     def step(self, xi: ArrayLike, t: float) -> StepResult:
-        """Build, solve (with fallbacks), apply the first input and shift the prediction."""
+        """Build, solve (with fallbacks), apply the first input and shift the prediction.
+
+        With t on the sample grid (``t = j T``, as :func:`~predik.simulation.simulate` passes
+        it) and the control instants whole samples, nominal cycles read the reference from the
+        task's table of samples instead of evaluating it (same values, faster).
+        """
         start, state = self._begin_cycle(xi)
         if state is None:
             return self._fault("state measurement contains NaN or inf", start)
