@@ -410,3 +410,84 @@ def test_cycles_on_the_grid_equal_the_evaluated_cycles(name: str, order: int, cy
     assert plain._samples  # type: ignore[attr-defined]  # the tables were used
     assert not evaluated._samples  # type: ignore[attr-defined]
     assert worst <= 1e-9 * scale, (worst, scale)  # as the plain rebuild above
+
+
+def test_sample_tables_follow_a_replaced_reference() -> None:
+    """task.reference = other, or a copy given another reference: the tables are made again,
+    so the grid path equals the evaluated one (the old table would serve the old path)."""
+    import copy
+
+    from predik.tasks import CartesianReference, Circle, Trapezoidal
+
+    task = get_builtin("paper-planar4").task
+    T, steps = 1e-3, np.array([1, 2, 5, 30])
+    configurations = np.tile([0.3, 0.5, -0.4, 0.6], (steps.size + 1, 1))
+    task.cycle_terms_on_grid(configurations, T, 700, steps)  # builds the first table
+    other = CartesianReference(Circle([0.0, 2.0], 1.0, turns=-1.0), Trapezoidal(2.0, 0.4))
+    twin = copy.copy(task)
+    twin.reference = other
+    for each in (twin, task):
+        table = each.cycle_terms_on_grid(configurations, T, 700, steps)
+        evaluated = each.cycle_terms(configurations, 700 * T, steps * T)
+        for got, expected in zip(table, evaluated, strict=True):
+            np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+    task.reference = other
+    table = task.cycle_terms_on_grid(configurations, T, 700, steps)
+    np.testing.assert_allclose(table[0], task.cycle_terms(configurations, 0.7, steps * T)[0])
+
+
+def test_sample_table_values_are_read_only() -> None:
+    from predik.tasks.reference import SampledReference
+
+    reference = get_builtin("paper-planar4").task.reference
+    position, velocity = SampledReference(reference.position_and_velocity, 1e-3).at(
+        10, np.array([1, 2])
+    )
+    with pytest.raises(ValueError, match="read-only"):
+        position += 1.0
+    velocity += 1.0  # a copy: the caller's own
+
+
+@pytest.mark.parametrize(("t", "message"), [(float("nan"), "NaN"), (float("inf"), "finite")])
+def test_a_clock_that_is_not_finite_is_an_input_error(t: float, message: str) -> None:
+    from predik.exceptions import InvalidInputError
+
+    scenario = get_builtin("paper-planar4")
+    ctrl = scenario.make_controller("predictive", 1)
+    ctrl.reset(scenario.initial_state(1))
+    with pytest.raises(InvalidInputError, match=message):
+        ctrl.step(scenario.initial_state(1), t)
+
+
+def test_a_clock_far_beyond_the_grid_is_evaluated() -> None:
+    """t = 1e19 s: past the task's end, no table index (above int64): evaluated, nominal."""
+    scenario = get_builtin("paper-planar4")
+    ctrl = scenario.make_controller("predictive", 1)
+    ctrl.reset(scenario.initial_state(1))
+    result = ctrl.step(scenario.initial_state(1), 1e19)
+    assert result.level in (Level.NOMINAL, Level.SOFT_TAIL, Level.SCALED)
+
+
+def test_a_robot_without_a_fused_pass_still_works() -> None:
+    """A Robot with position() and position_jacobian() only: the tasks call both."""
+    from predik.robots.planar import PlanarArm
+    from predik.tasks import PositionTask
+
+    arm = PlanarArm([1.0, 1.0, 1.0, 1.0])
+
+    class TwoCalls:
+        n_joints, position_dim = 4, 2
+        position = staticmethod(arm.position)
+        position_jacobian = staticmethod(arm.position_jacobian)
+        position_bias_acceleration = staticmethod(arm.position_bias_acceleration)
+        workspace_contains = staticmethod(arm.workspace_contains)
+
+    reference = get_builtin("paper-planar4").task.reference
+    fused, plain = PositionTask(arm, reference), PositionTask(TwoCalls(), reference)  # type: ignore[arg-type]
+    configurations = np.tile([0.3, 0.5, -0.4, 0.6], (3, 1))
+    for got, expected in zip(
+        plain.cycle_terms(configurations, 0.2, np.array([1e-3, 2e-3])),
+        fused.cycle_terms(configurations, 0.2, np.array([1e-3, 2e-3])),
+        strict=True,
+    ):
+        np.testing.assert_array_equal(got, expected)

@@ -250,3 +250,19 @@ def test_daqp_reports_a_zero_equality_row_with_a_nonzero_right_hand_side_infeasi
     solution = solver.solve(problem)
     assert solution.status == "infeasible"
     assert solution.x is None
+
+
+@pytest.mark.parametrize("demand", [3e-6, 0.3])
+def test_a_small_miss_of_one_equality_among_many_is_reported(demand: float) -> None:
+    """One zero row among 16 asking for 3e-6 (above the 1e-6 tolerance): infeasible, however
+    many rows the residual is spread over."""
+    from predik.qp import DaqpSolver, QuadraticProgram
+
+    rng = np.random.default_rng(3)
+    A_eq = rng.standard_normal((16, 24))
+    problem = QuadraticProgram.from_matrices(np.eye(24), np.zeros(24), A_eq, np.zeros(16))
+    solver = DaqpSolver()
+    assert solver.solve(problem).found
+    problem.A[5] = 0.0
+    problem.lower[5] = problem.upper[5] = demand
+    assert solver.solve(problem).status == "infeasible"

@@ -194,18 +194,23 @@ class Controller(ABC):
             InvalidInputError: On a wrong shape (a programming error, not a sensor fault).
         """
         state = np.array(xi, dtype=float)
-        shape = self._state_shape
-        if state.shape != shape[1]:
-            raise InvalidInputError(f"state must have shape {shape[1]}, got {state.shape}")
+        if state.shape != self._measured_shape:
+            raise InvalidInputError(
+                f"state must have shape {self._measured_shape}, got {state.shape}"
+            )
         if not np.logical_and.reduce(np.isfinite(state)):  # (.all() goes through Python)
             return None
-        return state.reshape(shape[0])
+        return state.reshape(self._state_shape)
 
     @cached_property
-    def _state_shape(self) -> tuple[tuple[int, int], tuple[int]]:
-        """``((n, k), (n k,))``: the state as a matrix and as measured."""
-        n, k = self.n_joints, self.order
-        return (n, k), (n * k,)
+    def _measured_shape(self) -> tuple[int]:
+        """``(n k,)``: the shape of a measured state ξ."""
+        return (self.n_joints * self.order,)
+
+    @cached_property
+    def _state_shape(self) -> tuple[int, int]:
+        """``(n, k)``: the state as a matrix, one row per joint."""
+        return (self.n_joints, self.order)
 
 
 def braking_command(

@@ -37,7 +37,7 @@ from ..limits.rows import stack_rows
 from ..model import PredictionModel
 from ..qp.problem import QuadraticProgram
 from ..qp.solvers import QPSolution, QPSolver, make_solver
-from ..tasks.task import Task, check_initial_error
+from ..tasks.task import Task, check_clock, check_initial_error
 from ..timegrid import TimeGrid
 from ..validation import FloatArray, as_order, as_positive_float
 from .base import Controller, Level, StepResult, as_initial_state
@@ -276,20 +276,23 @@ class PredictiveController(Controller):
     def _write_task_rows(self, t: float) -> bool:
         """A_eq = J*(q̂) F_1c and b_eq = ẋ_ref - J*(q̂) L_1c ξ0 of (33); False if not finite."""
         sigma = t - self._delay  # task clock
+        check_clock(sigma)  # NaN or inf: InvalidInputError, as the task would raise
         # Along the horizon the task clock is predicted to run at the last applied rate.
         # One reference evaluation at [σ, σ + s b_i] and one kinematic pass at [q0; q̂]: the
         # error (m,), ẋ_d (c, m) and J_i (c, m, n). Nominal cycles (σ = j T, s = 1, b_i whole
         # samples) ask for them on the sample grid, where the task may use a table.
-        index = round(sigma / self.sample_time)
+        T = self.sample_time
+        index = round(sigma / T) if 0.0 <= sigma < 2.0**52 * T else -1
         if (
             self._steps is not None
             and self._scaling == 1.0
             and index >= 0
-            # a whole sample up to rounding (t = j T accumulated over hours included)
-            and abs(sigma - index * self.sample_time) <= 1e-9 * self.sample_time + 1e-15 * sigma
+            # a whole sample up to the rounding of t = j T (a product, as simulate() forms it;
+            # a t summed as t += T drifts off the grid and is evaluated, same values)
+            and abs(sigma - index * T) <= 1e-9 * T + 1e-15 * sigma
         ):
             error, feedforward, J = self.task.cycle_terms_on_grid(
-                self._configurations, self.sample_time, index, self._steps
+                self._configurations, T, index, self._steps
             )
         else:
             ends = self.model.grid.control_ends
@@ -462,6 +465,8 @@ class PredictiveController(Controller):
         # The next cycle linearises at the positions this plan predicts at T + b_i.
         np.matmul(self._to_next, self._stacked, out=self._q_lin)
         self._z_command[:] = command
+        # A live view, which is safe: _z_command changes only at the end of the next valid
+        # cycle (after a new _remember) or in _fault, after _brake has noted copies.
         self._remember(state, self._z_command)
         # Progress over the sample: for k = 1 the velocity is constant, s_1 T; for k >= 2 it
         # ramps from the previous rate to s_1, so the mean rate is the trapezoid of the two.

@@ -160,7 +160,7 @@ class DaqpSolver(QPSolver):
         if status == "optimal" or status == "soft":
             solution = self._Rinv @ v  # x = R^{-1} v
             elapsed = time.perf_counter() - start
-            missed = _misses_equalities(problem, solution)
+            missed = _equality_status(problem, solution)
             if missed is None:
                 return QPSolution(solution, status, iterations, elapsed, fval, raw)
             status = missed
@@ -182,6 +182,7 @@ class DaqpSolver(QPSolver):
         self._blower = np.empty(nv + n_rows)
         self._bupper_rows, self._blower_rows = self._bupper[nv:], self._blower[nv:]  # views
         self._M_changing: FloatArray | None = None
+        self._stale = 0  # every row of self._A mirrors M again
         self._write_bounds(problem)
         sense = np.zeros(nv + n_rows, dtype=np.int32)
         sense[nv : nv + problem.n_eq] = _SENSE_EQUALITY
@@ -276,14 +277,14 @@ class DaqpSolver(QPSolver):
         return QPSolution(None, "failed", 0, time.perf_counter() - start, float("nan"), raw)
 
 
-def _misses_equalities(problem: QuadraticProgram, x: FloatArray) -> Status | None:
+def _equality_status(problem: QuadraticProgram, x: FloatArray) -> Status | None:
     """``"infeasible"`` if x misses the equality rows, ``"failed"`` if x is not finite, else None.
 
-    Missing means an RMS residual above 1e-6 relative to the rows' RMS scale:
-    ``‖A_eq x - b‖² > 1e-12 (n_eq + ‖b‖²)``. DAQP reports an equality row whose left-hand side
-    is zero (in the predictive controller, a singular Jacobian row, e.g. an arm stretched
-    straight) as met whatever its right-hand side; the problem is then infeasible, and must be
-    reported so. A NaN in x makes the residual NaN, which fails the test too.
+    Missing means ``‖A_eq x - b‖ > 1e-6 sqrt(1 + ‖b‖²)`` (Euclidean norms: two dot products),
+    which bounds every row's residual by the same. DAQP reports an equality row whose
+    left-hand side is zero (in the predictive controller, a singular Jacobian row, e.g. an arm
+    stretched straight) as met whatever its right-hand side; the problem is then infeasible,
+    and must be reported so. A NaN in x makes the residual NaN, which fails the test too.
     """
     n_eq = problem.n_eq
     if n_eq == 0:
@@ -291,7 +292,7 @@ def _misses_equalities(problem: QuadraticProgram, x: FloatArray) -> Status | Non
     rhs = problem.upper[:n_eq]
     residual = problem.A[:n_eq] @ x
     residual -= rhs
-    if residual @ residual <= 1e-12 * (n_eq + rhs @ rhs):
+    if residual @ residual <= 1e-12 * (1.0 + rhs @ rhs):
         return None
     return "infeasible" if np.isfinite(x).all() else "failed"
 

@@ -16,6 +16,10 @@ from ..validation import FloatArray
 class Robot(Protocol):
     """Forward kinematics f(q) of (1) and its Jacobian J(q) of (2) for a point of the arm.
 
+    A robot may also define ``position_and_jacobian(q) -> (f(q), J(q))``, both from one
+    kinematic pass (the predictive controller asks for both once per cycle); without it
+    :func:`position_and_jacobian` calls the two methods.
+
     Attributes:
         n_joints: Number n of joints (the length of q).
         position_dim: Dimension of the end-effector position (2 planar, 3 spatial).
@@ -32,13 +36,6 @@ class Robot(Protocol):
         """J(q) = ∂f/∂q, shape ``(..., position_dim, n)``."""
         ...
 
-    def position_and_jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """f(q) ``(..., position_dim)`` and J(q) ``(..., position_dim, n)`` in one pass.
-
-        The predictive controller asks for both once per cycle.
-        """
-        ...
-
     def position_bias_acceleration(self, q: FloatArray, qd: FloatArray) -> FloatArray:
         """J̇(q, q̇) q̇ of (4), shape ``(..., position_dim)``."""
         ...
@@ -49,3 +46,12 @@ class Robot(Protocol):
         A necessary condition only: True does not prove that a point is reachable.
         """
         ...
+
+
+def position_and_jacobian(robot: Robot, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """f(q) and J(q): the robot's ``position_and_jacobian`` if it has one, else two calls."""
+    fused = getattr(robot, "position_and_jacobian", None)
+    if fused is not None:
+        result: tuple[FloatArray, FloatArray] = fused(q)
+        return result
+    return robot.position(q), robot.position_jacobian(q)

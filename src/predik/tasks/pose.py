@@ -31,7 +31,7 @@ from ..exceptions import InvalidInputError
 from ..robots.base import Robot
 from ..validation import FloatArray
 from .orientation import FixedOrientation, OrientationReference, so3_log, so3_log_one
-from .reference import CartesianReference, SampledReference
+from .reference import CartesianReference
 from .task import Task, check_clock, check_reference_reachable, instants, parse_axes
 
 
@@ -118,8 +118,7 @@ class PoseTask(Task):
         self.position_rows = tuple(range(len(linear)))
         self.orientation_rows = tuple(range(len(linear), self.dim))
         self.duration = max(position.duration, orientation.duration)
-        # By sample time: the tables of the position and of the orientation reference.
-        self._samples: dict[float, tuple[SampledReference, SampledReference]] = {}
+        self._samples = {}  # tables of the position and orientation references by sample time
 
     def __repr__(self) -> str:
         return (
@@ -168,17 +167,13 @@ class PoseTask(Task):
         """:meth:`cycle_terms` with both references read from :class:`SampledReference` tables.
 
         See :meth:`~predik.tasks.task.Task.cycle_terms_on_grid`; the tables of each sample time
-        are kept by the task.
+        are kept by the task (made again if a reference is replaced).
         """
-        tables = self._samples.get(sample_time)
-        if tables is None:
-            tables = (
-                SampledReference(self.position.position_and_velocity, sample_time),
-                SampledReference(self.orientation.rotation_and_rate, sample_time),
-            )
-            self._samples[sample_time] = tables
-        p_d, v = tables[0].at(index, steps)
-        R_d, w = tables[1].at(index, steps)
+        positions, orientations = self._sample_tables(
+            sample_time, self.position.position_and_velocity, self.orientation.rotation_and_rate
+        )
+        p_d, v = positions.at(index, steps)
+        R_d, w = orientations.at(index, steps)
         return self._linearized(configurations, p_d, R_d, v, w)
 
     def _linearized(

@@ -9,7 +9,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..exceptions import InvalidInputError
-from ..validation import FloatArray
+from ..validation import FloatArray, readonly
 from .paths import Path
 from .timing import TimingLaw
 
@@ -110,7 +110,7 @@ class SampledReference:
         return self._first, self._first + self._count
 
     def at(self, index: int, steps: np.ndarray) -> tuple[FloatArray, FloatArray]:
-        """The value at ``index T`` and the rates at ``(index + steps) T`` (first axis c).
+        """The value at ``index T`` (a read-only view) and the rates at ``(index + steps) T``.
 
         Args:
             index: Sample of σ, ``>= 0``.
@@ -125,5 +125,6 @@ class SampledReference:
     def _load(self, first: int, count: int) -> None:
         """Compute the window of ``count`` samples from ``first`` on."""
         times = np.arange(first, first + count) * self.sample_time
-        self._values, self._rates = self.evaluate(times)
+        values, rates = self.evaluate(times)
+        self._values, self._rates = readonly(values), readonly(rates)  # at() returns views
         self._first, self._count = first, count

@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from ..exceptions import InvalidInputError, WorkspaceError
-from ..robots.base import Robot
+from ..robots.base import Robot, position_and_jacobian
 from ..validation import FloatArray, as_float_array
 from .reference import CartesianReference, SampledReference
 
@@ -99,6 +100,28 @@ class Task(ABC):
         """
         return self.cycle_terms(configurations, index * sample_time, steps * sample_time)
 
+    _samples: dict[float, tuple[SampledReference, ...]]  # set by tasks that use tables
+
+    def _sample_tables(
+        self,
+        sample_time: float,
+        *evaluations: Callable[[FloatArray], tuple[FloatArray, FloatArray]],
+    ) -> tuple[SampledReference, ...]:
+        """The :class:`SampledReference` of each evaluation at this sample time.
+
+        ``evaluations`` are bound methods of the task's references; the tables are made on first
+        use and made again when a reference was replaced (``task.reference = other``, or a
+        copy of the task given another one).
+        """
+        tables = self._samples.get(sample_time)
+        if tables is None or any(
+            table.evaluate != evaluation
+            for table, evaluation in zip(tables, evaluations, strict=True)
+        ):
+            tables = tuple(SampledReference(e, sample_time) for e in evaluations)
+            self._samples[sample_time] = tables
+        return tables
+
     def check_workspace(self) -> None:  # noqa: B027 - optional hook
         """Raise :class:`~predik.exceptions.WorkspaceError` if the reference leaves reach.
 
@@ -164,7 +187,7 @@ class PositionTask(Task):
         self.dim = len(self._rows)
         self.position_rows = tuple(range(self.dim))
         self.duration = reference.duration
-        self._samples: dict[float, SampledReference] = {}  # by sample time
+        self._samples = {}  # tables of the reference by sample time
 
     def __repr__(self) -> str:
         return f"PositionTask(robot={self.robot!r}, reference={self.reference!r})"
@@ -202,20 +225,18 @@ class PositionTask(Task):
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """:meth:`cycle_terms` with x_d and ẋ_d read from a :class:`SampledReference`.
 
-        See :meth:`Task.cycle_terms_on_grid`; the table of each sample time is kept by the task.
+        See :meth:`Task.cycle_terms_on_grid`; the table of each sample time is kept by the task
+        (made again if ``reference`` is replaced).
         """
-        samples = self._samples.get(sample_time)
-        if samples is None:
-            samples = SampledReference(self.reference.position_and_velocity, sample_time)
-            self._samples[sample_time] = samples
-        position, velocity = samples.at(index, steps)
+        (table,) = self._sample_tables(sample_time, self.reference.position_and_velocity)
+        position, velocity = table.at(index, steps)
         return self._linearized(configurations, position, velocity)
 
     def _linearized(
         self, configurations: FloatArray, position: FloatArray, velocity: FloatArray
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Error ``x_d(σ) - f(q0)``, ẋ_d and J(q̂_i) on the selected axes, one kinematic pass."""
-        x, J = self.robot.position_and_jacobian(configurations)
+        x, J = position_and_jacobian(self.robot, configurations)
         error = position - x[0]
         if self._all_rows:
             return error, velocity, J[1:]
