@@ -20,6 +20,7 @@ from ..validation import FloatArray, as_float_array
 from .reference import CartesianReference, SampledReference
 
 _AXES = "xyz"
+Evaluation = Callable[[FloatArray], tuple[FloatArray, FloatArray]]  # a reference at times t
 
 
 class Task(ABC):
@@ -100,27 +101,23 @@ class Task(ABC):
         """
         return self.cycle_terms(configurations, index * sample_time, steps * sample_time)
 
-    _samples: dict[float, tuple[SampledReference, ...]]  # set by tasks that use tables
+    # Set by tasks that use tables: by sample time, the evaluations and their tables.
+    _samples: dict[float, tuple[tuple[Evaluation, ...], tuple[SampledReference, ...]]]
 
     def _sample_tables(
-        self,
-        sample_time: float,
-        *evaluations: Callable[[FloatArray], tuple[FloatArray, FloatArray]],
+        self, sample_time: float, *evaluations: Evaluation
     ) -> tuple[SampledReference, ...]:
         """The :class:`SampledReference` of each evaluation at this sample time.
 
         ``evaluations`` are bound methods of the task's references; the tables are made on first
         use and made again when a reference was replaced (``task.reference = other``, or a
-        copy of the task given another one).
+        copy of the task given another one: bound methods are equal only for the same object).
         """
-        tables = self._samples.get(sample_time)
-        if tables is None or any(
-            table.evaluate != evaluation
-            for table, evaluation in zip(tables, evaluations, strict=True)
-        ):
-            tables = tuple(SampledReference(e, sample_time) for e in evaluations)
-            self._samples[sample_time] = tables
-        return tables
+        entry = self._samples.get(sample_time)
+        if entry is None or entry[0] != evaluations:
+            entry = evaluations, tuple(SampledReference(e, sample_time) for e in evaluations)
+            self._samples[sample_time] = entry
+        return entry[1]
 
     def check_workspace(self) -> None:  # noqa: B027 - optional hook
         """Raise :class:`~predik.exceptions.WorkspaceError` if the reference leaves reach.
