@@ -460,12 +460,18 @@ def test_a_clock_that_is_not_finite_is_an_input_error(t: float, message: str) ->
 
 
 def test_a_clock_far_beyond_the_grid_is_evaluated() -> None:
-    """t = 1e19 s: past the task's end, no table index (above int64): evaluated, nominal."""
+    """t = 1e19 s is past int64 samples, so the reference is evaluated; t = 1e4 s is read from
+    the table. Both are past the task's end (the same x_d, ẋ_d = 0): the same command."""
     scenario = get_builtin("paper-planar4")
-    ctrl = scenario.make_controller("predictive", 1)
-    ctrl.reset(scenario.initial_state(1))
-    result = ctrl.step(scenario.initial_state(1), 1e19)
-    assert result.level in (Level.NOMINAL, Level.SOFT_TAIL, Level.SCALED)
+    commands = []
+    for t in (1e19, 1e4):
+        ctrl = scenario.make_controller("predictive", 2)
+        ctrl.reset(scenario.initial_state(2))
+        result = ctrl.step(scenario.initial_state(2), t)
+        assert result.level == Level.NOMINAL
+        assert bool(scenario.task._samples) == (t == 1e4)  # type: ignore[attr-defined]
+        commands.append(result.command)
+    np.testing.assert_allclose(commands[0], commands[1], rtol=0, atol=1e-9)
 
 
 def test_a_robot_without_a_fused_pass_still_works() -> None:

@@ -124,6 +124,7 @@ class PredictiveController(Controller):
         self.model = model = PredictionModel(k, bounds.n_joints, grid)
         n, c, m = bounds.n_joints, grid.n_control, task.dim
         self._n, self._c, self._m = n, c, m
+        self._nv = model.n_input  # variables n c
         # Constant parts: cost, bound rows, input box.
         cost = self.config.cost.build(model, bounds)
         try:
@@ -151,8 +152,9 @@ class PredictiveController(Controller):
         self._to_next = np.hstack(model.at(ends + self.sample_time, 0))  # [L_0s F_0s]
         # The control instants as whole samples, when they are (then the task may read its
         # reference from a table of the samples k T in nominal cycles, see _write_task_rows).
-        steps = np.rint(ends / self.sample_time)
-        on_grid = bool(np.all(np.abs(ends / self.sample_time - steps) <= 1e-9))
+        in_samples = ends / self.sample_time
+        steps = np.rint(in_samples)
+        on_grid = bool(np.all(np.abs(in_samples - steps) <= 1e-9))
         self._steps = steps.astype(np.intp) if on_grid else None
         K = self.config.clik_gain
         self._clik = K * np.exp(-K * ends)[:, None]  # K e^{-K b_i}, (c, 1)
@@ -163,8 +165,9 @@ class PredictiveController(Controller):
         soft = np.concatenate((np.zeros(n_eq, bool), self.rows.soft))
         # g, lower and upper are views of one buffer [g; lower; upper], which is affine in z:
         # g = N z + g0 and the bound rows' bounds (36) rows.lower/upper - M z, one product and
-        # one sum per cycle (the task rows' part, zero here, is written afterwards).
-        nv, n_rows = model.n_input, A.shape[0]
+        # one sum per cycle (the task rows' part, zero here, is written afterwards). M z is
+        # computed for both sides: a few hundred flops more, two NumPy calls fewer.
+        nv, n_rows = self._nv, A.shape[0]
         zeros = np.zeros((n_eq, model.n_state + n))
         self._affine = np.vstack((cost.N, zeros, -self.rows.M, zeros, -self.rows.M))
         self._affine0 = np.concatenate(
@@ -453,7 +456,7 @@ class PredictiveController(Controller):
                     iterations,
                     solves,
                 )
-            nv = self.problem.n_variables
+            nv = self._nv
             self._plan_flat[:] = x[:nv]
             scaling = float(np.clip(x[nv], 0.0, 1.0)) if x.size > nv else 1.0
             if sweep < self.config.relinearize:

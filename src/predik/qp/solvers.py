@@ -181,7 +181,6 @@ class DaqpSolver(QPSolver):
         self._bupper = np.empty(nv + n_rows)
         self._blower = np.empty(nv + n_rows)
         self._bupper_rows, self._blower_rows = self._bupper[nv:], self._blower[nv:]  # views
-        self._M_changing: FloatArray | None = None
         self._stale = 0  # every row of self._A mirrors M again
         self._write_bounds(problem)
         sense = np.zeros(nv + n_rows, dtype=np.int32)
@@ -197,21 +196,14 @@ class DaqpSolver(QPSolver):
 
         They change every cycle, so they are transformed without comparing them first
         (``self._A`` is then not their mirror: a later unpromised call transforms them again).
+        The box is unchanged: only the rows' bounds are written.
         """
         start = self._constant_from
-        np.matmul(problem.g, self._Rinv, out=self._f)
-        np.minimum(problem.upper, _DAQP_INF, out=self._bupper_rows)
-        np.maximum(problem.lower, -_DAQP_INF, out=self._blower_rows)
         if start:
-            rows = self._M_changing  # a view of the LDP rows written under the promise
-            if rows is None or rows.shape[0] != start:
-                nv = self._M.shape[1]
-                rows = self._M_changing = self._M[nv : nv + start]
-            np.matmul(problem.A[:start], self._Rinv, out=rows)
+            nv = self._f.shape[0]
+            np.matmul(problem.A[:start], self._Rinv, out=self._M[nv : nv + start])
             self._stale = max(self._stale, start)
-            self._model.update(f=self._f, A=self._M, bupper=self._bupper, blower=self._blower)
-        else:
-            self._model.update(f=self._f, bupper=self._bupper, blower=self._blower)
+        self._send(problem, bool(start), box=False)
 
     def _update(self, problem: QuadraticProgram) -> None:
         """Pass DAQP the new gradient, bounds and (only where A changed) LDP rows."""
@@ -235,10 +227,13 @@ class DaqpSolver(QPSolver):
             changed = self._refresh_rows(problem) or forced
         self._send(problem, changed)
 
-    def _send(self, problem: QuadraticProgram, changed: bool) -> None:
-        """Transform the gradient, write the bounds and update DAQP (with M if ``changed``)."""
+    def _send(self, problem: QuadraticProgram, changed: bool, box: bool = True) -> None:
+        """Transform the gradient, write the bounds and update DAQP (with M if ``changed``).
+
+        ``box=False``: the box is unchanged, only the rows' bounds are written.
+        """
         np.matmul(problem.g, self._Rinv, out=self._f)
-        self._write_bounds(problem)
+        self._write_bounds(problem, box)
         if changed:
             self._model.update(f=self._f, A=self._M, bupper=self._bupper, blower=self._blower)
         else:
@@ -264,13 +259,17 @@ class DaqpSolver(QPSolver):
         self._M[nv + rows] = self._A[rows] @ self._Rinv
         return True
 
-    def _write_bounds(self, problem: QuadraticProgram) -> None:
-        """``[lb; lower]`` and ``[ub; upper]`` with infinities clipped to DAQP's 1e30."""
-        nv = problem.n_variables
-        np.minimum(problem.ub, _DAQP_INF, out=self._bupper[:nv])
-        np.minimum(problem.upper, _DAQP_INF, out=self._bupper[nv:])
-        np.maximum(problem.lb, -_DAQP_INF, out=self._blower[:nv])
-        np.maximum(problem.lower, -_DAQP_INF, out=self._blower[nv:])
+    def _write_bounds(self, problem: QuadraticProgram, box: bool = True) -> None:
+        """``[lb; lower]`` and ``[ub; upper]`` with infinities clipped to DAQP's 1e30.
+
+        ``box=False`` writes only the rows' part (the box is known to be unchanged).
+        """
+        if box:
+            nv = problem.n_variables
+            np.minimum(problem.ub, _DAQP_INF, out=self._bupper[:nv])
+            np.maximum(problem.lb, -_DAQP_INF, out=self._blower[:nv])
+        np.minimum(problem.upper, _DAQP_INF, out=self._bupper_rows)
+        np.maximum(problem.lower, -_DAQP_INF, out=self._blower_rows)
 
     @staticmethod
     def _failure(start: float, raw: dict[str, Any]) -> QPSolution:

@@ -58,9 +58,30 @@ class PlanarArm:
             )
         return np.add.accumulate(q, axis=-1)  # the ufunc method: a third of np.cumsum's time
 
+    def _trig(self, q: FloatArray) -> FloatArray:
+        """``[sin φ, cos φ]`` of the absolute link angles, shape ``(..., 2 n)``."""
+        phi = self._angles(np.asarray(q, dtype=float))
+        n = self.n_joints
+        trig = np.empty((*phi.shape[:-1], 2 * n))
+        np.sin(phi, out=trig[..., :n])
+        np.cos(phi, out=trig[..., n:])
+        return trig
+
+    def _position(self, trig: FloatArray) -> FloatArray:
+        """The position ``[sin φ; cos φ] l = [y, x]``, reversed (a view).
+
+        A product per configuration, the same for a batch as for one configuration (the CLIK
+        error of a task met exactly stays 0).
+        """
+        return (trig.reshape(*trig.shape[:-1], 2, self.n_joints) @ self.link_lengths)[..., ::-1]
+
+    def _jacobian(self, trig: FloatArray) -> FloatArray:
+        """J = ``[sin φ, cos φ] W`` as ``(..., 2, n)``."""
+        return (trig @ self._kinematics).reshape(*trig.shape[:-1], 2, self.n_joints)
+
     def position(self, q: FloatArray) -> FloatArray:
         """End-effector position, shape ``(..., 2)``."""
-        return self.position_and_jacobian(q)[0].copy()
+        return self._position(self._trig(q)).copy()
 
     def joint_positions(self, q: FloatArray) -> FloatArray:
         """Positions of the base, every joint and the end effector, shape ``(..., n + 1, 2)``."""
@@ -71,23 +92,16 @@ class PlanarArm:
 
     def position_jacobian(self, q: FloatArray) -> FloatArray:
         """Jacobian ∂f/∂q, shape ``(..., 2, n)``."""
-        return self.position_and_jacobian(q)[1].copy()
+        return self._jacobian(self._trig(q))
 
     def position_and_jacobian(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """f(q) and J(q) from one sine, one cosine and two products (the per-cycle path).
 
-        :meth:`position` and :meth:`position_jacobian` return copies of these (so the three
-        agree to the last bit); here both are views of the product's result.
+        The same operations as :meth:`position` and :meth:`position_jacobian` (so the three
+        agree to the last bit); the position is a view of the product's result.
         """
-        phi = self._angles(np.asarray(q, dtype=float))
-        n, lead = self.n_joints, phi.shape[:-1]
-        trig = np.empty((*lead, 2 * n))  # [sin φ, cos φ]
-        np.sin(phi, out=trig[..., :n])
-        np.cos(phi, out=trig[..., n:])
-        # f = [sin φ; cos φ] l = [y, x] reversed: a product per configuration, the same for a
-        # batch as for one configuration (the CLIK error of a task met exactly stays 0).
-        position = (trig.reshape(*lead, 2, n) @ self.link_lengths)[..., ::-1]
-        return position, (trig @ self._kinematics).reshape(*lead, 2, n)
+        trig = self._trig(q)
+        return self._position(trig), self._jacobian(trig)
 
     def position_bias_acceleration(self, q: FloatArray, qd: FloatArray) -> FloatArray:
         r"""J̇ q̇ = -Σ_j l_j \dot\varphi_j^2 [cos φ_j, sin φ_j], shape ``(..., 2)``."""
