@@ -88,17 +88,8 @@ def controller_qps(order: int, cycles: int, keep_every: int) -> tuple[list, list
     return problems, statuses
 
 
-@pytest.fixture
-def benchmarks_on_path(monkeypatch: pytest.MonkeyPatch) -> None:
-    """The benchmarks/ folder of the checkout (not installed) importable."""
-    from pathlib import Path
-
-    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1]))
-
-
-@pytest.mark.usefixtures("benchmarks_on_path")
 def test_hard_problems_keep_only_optimal_cycles_without_soft_rows() -> None:
-    from benchmarks.bench_solvers import hard_problems
+    from predik.bench.solvers import hard_problems
 
     problems, statuses = controller_qps(2, 40, 10)
     statuses[1] = "soft"
@@ -110,13 +101,12 @@ def test_hard_problems_keep_only_optimal_cycles_without_soft_rows() -> None:
     np.testing.assert_array_equal(kept[0].A, problems[0].A)
 
 
-@pytest.mark.usefixtures("benchmarks_on_path")
 @pytest.mark.parametrize("name", ["qpoases", "osqp", "proxqp"])
 def test_backends_agree_with_daqp_on_hard_controller_qps(name: str) -> None:
     """On the hard QPs of nominal cycles every backend finds DAQP's solution to 1e-6, and it
     meets the task equalities and the bound rows."""
     pytest.importorskip({"qpoases": "casadi", "osqp": "osqp", "proxqp": "proxsuite"}[name])
-    from benchmarks.bench_solvers import SETTINGS, hard_problems
+    from predik.bench.solvers import SETTINGS, hard_problems
 
     problems, statuses = controller_qps(2, 90, 30)
     kept, _ = hard_problems(problems, statuses)

@@ -60,7 +60,7 @@ def test_writes_every_file(paper):
         ("pinv", 1),
     ]
     assert saved == json.loads(json.dumps(metrics))
-    for m in saved:  # DESIGN.md §4 keys
+    for m in saved:  # the keys of docs/design.md, "Metrics"
         for key in (
             "task_error_max",
             "task_error_rms",

@@ -291,9 +291,10 @@ def trapezoidal_progress_of(timing, t: float) -> float:
     return float(trapezoidal_progress(np.array([t]), timing.duration, timing.acceleration_time)[0])
 
 
-def test_daqp_constant_row_promise_gives_the_compared_solution(rng) -> None:
-    """With the promise the equality rows still follow their changes; the solutions equal
-    those of a fresh DAQP on each QP to 1e-9."""
+def test_daqp_workspace_with_changed_rows_gives_the_fresh_solution(rng) -> None:
+    """Told that only the equality rows changed, the workspace still follows their changes: the
+    solutions equal those of a stateless solve of each QP to 1e-9, and so does a workspace that
+    compares every row."""
     from predik.qp.problem import QuadraticProgram
     from predik.qp.solvers import DaqpSolver
 
@@ -301,17 +302,16 @@ def test_daqp_constant_row_promise_gives_the_compared_solution(rng) -> None:
     B = rng.standard_normal((nv, nv))
     H = B @ B.T + nv * np.eye(nv)
     G = rng.standard_normal((12, nv))
-    promised, plain = DaqpSolver(), DaqpSolver()
+    told, compared = DaqpSolver().workspace(), DaqpSolver().workspace()
     for _ in range(6):
         A_eq = rng.standard_normal((2, nv))
         problem = QuadraticProgram.from_matrices(
             H, rng.standard_normal(nv), A_eq, rng.standard_normal(2), G,
             -np.ones(12), np.ones(12), -np.ones(nv), np.ones(nv),
         )  # fmt: skip
-        promised.assume_constant_rows(problem.n_eq)
-        x = promised.solve(problem).x
+        x = told.solve(problem, changed_rows=problem.n_eq).x
         y = DaqpSolver().solve(problem).x
-        z = plain.solve(problem).x
+        z = compared.solve(problem).x
         assert x is not None
         assert y is not None
         assert z is not None
@@ -320,9 +320,9 @@ def test_daqp_constant_row_promise_gives_the_compared_solution(rng) -> None:
         np.testing.assert_allclose(problem.A[:2] @ x, problem.b_eq, atol=1e-9)
 
 
-def test_daqp_constant_row_promise_is_ignored_after_another_problem(rng) -> None:
-    """A problem with other bound rows solved in between is not hidden by the promise: the
-    promised problem's rows are compared and loaded again (solution of a fresh DAQP to 1e-9)."""
+def test_daqp_workspace_compares_again_after_an_explicit_update(rng) -> None:
+    """Rows transformed under ``changed_rows`` are not mirrored: a later compared call (another
+    problem in between) loads them again, and every solution is a fresh solve's to 1e-9."""
     from predik.qp.problem import QuadraticProgram
     from predik.qp.solvers import DaqpSolver
 
@@ -337,10 +337,9 @@ def test_daqp_constant_row_promise_is_ignored_after_another_problem(rng) -> None
         )  # fmt: skip
 
     first, other = qp(rng.standard_normal((8, nv))), qp(rng.standard_normal((8, nv)))
-    solver = DaqpSolver()
-    for problem, promise in ((first, 1), (other, None), (first, 1)):
-        solver.assume_constant_rows(promise)
-        x = solver.solve(problem).x
+    workspace = DaqpSolver().workspace()
+    for problem, changed in ((first, None), (first, 1), (other, None), (first, None), (first, 1)):
+        x = workspace.solve(problem, changed_rows=changed).x
         y = DaqpSolver().solve(problem).x
         assert x is not None
         assert y is not None
@@ -380,18 +379,14 @@ def test_sampled_reference_equals_the_evaluated_reference() -> None:
 def test_cycles_on_the_grid_equal_the_evaluated_cycles(name: str, order: int, cycles: int) -> None:
     """The tables of samples change nothing: same commands as evaluating the references."""
     import copy
-    from functools import partial
-
-    from predik.tasks.task import Task
 
     if name == "panda-circle":
         pytest.importorskip("pinocchio")
     scenario = get_builtin(name)
     plain = scenario.task
+    # The same task with no reference to sample: the workspace evaluates it every cycle.
     evaluated = copy.copy(plain)
-    evaluated._samples = {}  # type: ignore[attr-defined]
-    # The default of Task: the references evaluated at index T and (index + steps) T.
-    evaluated.cycle_terms_on_grid = partial(Task.cycle_terms_on_grid, evaluated)  # type: ignore[method-assign]
+    evaluated.__class__ = type("Evaluated", (type(plain),), {"reference_evaluations": _none})
     config = replace(scenario.predictive, order=order)
     controllers = [PredictiveController(t, scenario.bounds, config) for t in (plain, evaluated)]
     n = scenario.bounds.n_joints
@@ -407,9 +402,14 @@ def test_cycles_on_the_grid_equal_the_evaluated_cycles(name: str, order: int, cy
         worst = max(worst, float(np.abs(table.command - direct.command).max()))
         scale = max(scale, float(np.abs(direct.command).max()))
         xi = plant.advance(xi, table.command)
-    assert plain._samples  # type: ignore[attr-defined]  # the tables were used
-    assert not evaluated._samples  # type: ignore[attr-defined]
+    tables = [ctrl.runner.tables.tables for ctrl in controllers]  # type: ignore[attr-defined]
+    assert tables[0]  # the tables were used
+    assert not tables[1]
     assert worst <= 1e-9 * scale, (worst, scale)  # as the plain rebuild above
+
+
+def _none(self: object) -> tuple[()]:
+    return ()
 
 
 def test_sample_tables_follow_a_replaced_reference() -> None:
@@ -417,22 +417,30 @@ def test_sample_tables_follow_a_replaced_reference() -> None:
     so the grid path equals the evaluated one (the old table would serve the old path)."""
     import copy
 
+    from predik.cycle.workspace import ReferenceTables
     from predik.tasks import CartesianReference, Circle, Trapezoidal
 
     task = get_builtin("paper-planar4").task
     T, steps = 1e-3, np.array([1, 2, 5, 30])
     configurations = np.tile([0.3, 0.5, -0.4, 0.6], (steps.size + 1, 1))
-    task.cycle_terms_on_grid(configurations, T, 700, steps)  # builds the first table
+
+    def from_tables(tables: ReferenceTables) -> tuple[np.ndarray, ...]:
+        samples = tables.at(700, steps)
+        assert samples is not None
+        return tables.task.cycle_terms_from_samples(configurations, samples)
+
+    tables = ReferenceTables(task, T)
+    from_tables(tables)  # builds the first table
     other = CartesianReference(Circle([0.0, 2.0], 1.0, turns=-1.0), Trapezoidal(2.0, 0.4))
     twin = copy.copy(task)
     twin.reference = other
-    for each in (twin, task):
-        table = each.cycle_terms_on_grid(configurations, T, 700, steps)
-        evaluated = each.cycle_terms(configurations, 700 * T, steps * T)
+    for each in (ReferenceTables(twin, T), tables):
+        table = from_tables(each)
+        evaluated = each.task.cycle_terms(configurations, 700 * T, steps * T)
         for got, expected in zip(table, evaluated, strict=True):
             np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
     task.reference = other
-    table = task.cycle_terms_on_grid(configurations, T, 700, steps)
+    table = from_tables(tables)
     np.testing.assert_allclose(table[0], task.cycle_terms(configurations, 0.7, steps * T)[0])
 
 
@@ -469,7 +477,7 @@ def test_a_clock_far_beyond_the_grid_is_evaluated() -> None:
         ctrl.reset(scenario.initial_state(2))
         result = ctrl.step(scenario.initial_state(2), t)
         assert result.level == Level.NOMINAL
-        assert bool(scenario.task._samples) == (t == 1e4)  # type: ignore[attr-defined]
+        assert bool(ctrl.runner.tables.tables) == (t == 1e4)  # type: ignore[attr-defined]
         commands.append(result.command)
     np.testing.assert_allclose(commands[0], commands[1], rtol=0, atol=1e-9)
 

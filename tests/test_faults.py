@@ -26,7 +26,13 @@ from predik import (
     StepResult,
     simulate,
 )
-from predik.qp import DaqpSolver, QPSolution, QuadraticProgram, register_solver
+from predik.qp import (
+    DaqpSolver,
+    QPSolution,
+    QuadraticProgram,
+    SolverWorkspace,
+    register_solver,
+)
 
 ARM, BOUNDS, T = paper_setup.ARM, paper_setup.BOUNDS, paper_setup.T
 FAULTY = frozenset(range(100, 110))  # cycles 100..109
@@ -51,15 +57,30 @@ def _switch_off() -> Iterator[None]:
     Switch.on = False
 
 
+class Injected(SolverWorkspace):
+    """DAQP's workspace, except that while the switch is on every solve fails as ``fault`` says."""
+
+    def __init__(self, inner: SolverWorkspace, fault: str) -> None:
+        self.inner, self.fault = inner, fault
+
+    def solve(self, problem: QuadraticProgram, changed_rows: int | None = None) -> QPSolution:
+        if Switch.on:
+            if self.fault == "raises":
+                raise RuntimeError("injected solver crash")
+            return QPSolution(None, "failed", 0, 0.0, float("nan"), {"injected": True})
+        return self.inner.solve(problem, changed_rows)
+
+    def reset(self) -> None:
+        self.inner.reset()
+
+
 class NoSolution(DaqpSolver):
     """DAQP, except that while the switch is on it reports a failure with no solution."""
 
     name = "test-no-solution"
 
-    def solve(self, problem: QuadraticProgram) -> QPSolution:
-        if Switch.on:
-            return QPSolution(None, "failed", 0, 0.0, float("nan"), {"injected": True})
-        return super().solve(problem)
+    def workspace(self) -> SolverWorkspace:
+        return Injected(super().workspace(), "no-solution")
 
 
 class Raising(DaqpSolver):
@@ -67,10 +88,8 @@ class Raising(DaqpSolver):
 
     name = "test-raising"
 
-    def solve(self, problem: QuadraticProgram) -> QPSolution:
-        if Switch.on:
-            raise RuntimeError("injected solver crash")
-        return super().solve(problem)
+    def workspace(self) -> SolverWorkspace:
+        return Injected(super().workspace(), "raises")
 
 
 register_solver(NoSolution.name, NoSolution)

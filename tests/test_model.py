@@ -73,7 +73,7 @@ def test_at_arbitrary_instants_matches_expm(k: int, tail: str, rng: np.random.Ge
 
 @pytest.mark.parametrize("k", [1, 2, 3])
 def test_input_is_a_left_limit_at_step_ends(k: int) -> None:
-    """d = k: at τ = b_i the value is u_i (DESIGN.md §3); just after, u_{i+1}."""
+    """d = k: at τ = b_i the value is u_i (docs/design.md, "Task instants"); then u_{i+1}."""
     grid = TimeGrid.table1(1e-3)
     model = PredictionModel(k, 1, grid)
     ends = grid.control_ends

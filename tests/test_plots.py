@@ -108,3 +108,62 @@ def test_errors_name_the_parameter(scenario):
         profile_comparison_figure([("a", "pinv", fake_log(scenario, 1, 0))], scenario.bounds, 5)
     with pytest.raises(InvalidInputError, match="instants must be a positive integer, got 0"):
         arm_figure(scenario.robot, fake_log(scenario, 1, 0), scenario.task, instants=0)
+
+
+_BACKEND_SCRIPT = """
+import sys
+import matplotlib
+
+chosen = sys.argv[1]
+if chosen != "unset":
+    matplotlib.use(chosen)
+before = matplotlib.rcParams._get_backend_or_none()
+import predik
+import predik.comparison
+import predik.plots
+import predik.plots.timeseries
+import predik.simulation
+from predik.plots import task_error_comparison_figure
+from predik.plots.files import save_figures
+from predik.simulation import RunLog
+
+scenario = predik.get_builtin("paper-planar4")
+log = RunLog.allocate(10, 4, 1, 1e-3)
+log.state[:, :, 0] = scenario.q0
+log.command[:] = 0.0
+log.cycles_done = 10
+fig, _ = task_error_comparison_figure([("a", "pinv", log)], scenario.task)
+save_figures([("e.png", fig)], sys.argv[2])
+after = matplotlib.rcParams._get_backend_or_none()
+print(before, after, "pyplot" in sys.modules)
+"""
+
+
+@pytest.mark.parametrize("chosen", ["unset", "svg"])
+def test_importing_and_drawing_leave_the_backend_alone(tmp_path, chosen):
+    """No `matplotlib.use()` in the library: the backend the user chose (or none) stays."""
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
+    done = subprocess.run(
+        [sys.executable, "-c", _BACKEND_SCRIPT, chosen, str(tmp_path)],
+        capture_output=True,
+        text=True,
+        env=env,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    before, after, pyplot = done.stdout.split()
+    expected = "None" if chosen == "unset" else chosen
+    assert (before, after) == (expected, expected)
+    assert pyplot == "False"  # the library's figures never go through pyplot
+    assert (tmp_path / "e.png").stat().st_size > 1000
+
+
+def test_library_figures_are_not_registered_with_pyplot(scenario):
+    before = plt.get_fignums()
+    fig, _ = arm_figure(scenario.robot, fake_log(scenario, 1, 6), scenario.task)
+    assert plt.get_fignums() == before
+    assert fig.canvas.get_renderer() is not None  # an Agg canvas: draws without a backend

@@ -243,7 +243,7 @@ def test_daqp_reports_a_zero_equality_row_with_a_nonzero_right_hand_side_infeasi
         lb=-np.ones(3),
         ub=np.ones(3),
     )
-    solver = DaqpSolver()
+    solver = DaqpSolver().workspace()  # the update path, as in the controller's cycle
     np.testing.assert_allclose(solver.solve(problem).x, [0.3, 0.2, -1.0], atol=1e-9)
     problem.A[1] = 0.0
     problem.lower[1] = problem.upper[1] = 0.3
@@ -261,7 +261,7 @@ def test_a_small_miss_of_one_equality_among_many_is_reported(demand: float) -> N
     rng = np.random.default_rng(3)
     A_eq = rng.standard_normal((16, 24))
     problem = QuadraticProgram.from_matrices(np.eye(24), np.zeros(24), A_eq, np.zeros(16))
-    solver = DaqpSolver()
+    solver = DaqpSolver().workspace()
     assert solver.solve(problem).found
     problem.A[5] = 0.0
     problem.lower[5] = problem.upper[5] = demand

@@ -104,8 +104,8 @@ def test_panda_circle_full_run_tracks_within_every_bound():
     assert rotation_error.max() < 1e-3
     assert metrics["task_error_max"] == pytest.approx(position_error.max(), rel=1e-6, abs=1e-12)
     assert metrics["orientation_error_max"] == pytest.approx(rotation_error.max(), abs=1e-12)
-    # Cycles where the bounds after the control horizon had to be relaxed (DESIGN.md §3), never
-    # one inside it, never a fault.
+    # Cycles where the bounds after the control horizon had to be relaxed (docs/design.md,
+    # "Fallbacks"), never one inside it, never a fault.
     assert metrics["levels"]["soft_state"] == 0
     assert metrics["levels"]["fault"] == 0
     assert metrics["levels"]["task_relaxed"] == 0

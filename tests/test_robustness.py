@@ -17,8 +17,9 @@ Asserted for every example (what the code guarantees):
   not the cycle is flagged: the error (against the task clock) stays within the tolerance up to
   the first cycle not solved as NOMINAL or SOFT_TAIL, so a run with only such cycles meets it
   throughout. k = 2: 1e-3 m. k = 1: 2e-3 m, since the end-point rule of (32) is first order
-  in T (DESIGN.md §3; 1.0e-3 m on nominal cycles of the 15 m/s circle). After SCALED cycles
-  k = 1 can exceed it (2.4e-3 m on a 30 m/s line), which is why the bound stops there.
+  in T (docs/design.md, "Drift of the linearised task"; 1.0e-3 m on nominal cycles of the
+  15 m/s circle). After SCALED cycles k = 1 can exceed it (2.4e-3 m on a 30 m/s line), which
+  is why the bound stops there.
 """
 
 from __future__ import annotations

@@ -165,9 +165,9 @@ def test_growing_grid_from_toml(tmp_path: Path) -> None:
     np.testing.assert_allclose(scenario.predictive.grid.control_ends, [1e-3, 8e-3, 64e-3, 0.512])
 
 
-def test_readme_shows_the_example_file() -> None:
-    readme = (EXAMPLE.parents[2] / "README.md").read_text(encoding="utf-8")
-    block = readme.split("```toml\n", 1)[1].split("```", 1)[0]
+def test_docs_show_the_example_file() -> None:
+    page = (EXAMPLE.parents[2] / "docs" / "scenarios.md").read_text(encoding="utf-8")
+    block = page.split("```toml\n", 1)[1].split("```", 1)[0]
     lines = [line for line in EXAMPLE.read_text(encoding="utf-8").splitlines() if line]
     assert [line for line in block.splitlines() if line] == lines[1:]  # minus the file's comment
 

@@ -13,8 +13,9 @@ What the code guarantees, and what is asserted:
   instant is τ_1 = T);
 - the path is preserved: the end effector stays within ``PATH_TOLERANCE[k]`` of the circle.
   k = 2: 1e-3 m (measured 2.2e-5 m at 0.5 s). k = 1: 1.5e-3 m, because the end-point rule of
-  (32) is first order in T (DESIGN.md §3): at 7.5-15 m/s the nominal cycles alone already miss
-  the path by up to 1.0e-3 m, scaling or not (measured 1.34e-3 m at 0.5 s).
+  (32) is first order in T (docs/design.md, "Drift of the linearised task"): at 7.5-15 m/s the
+  nominal cycles alone already miss the path by up to 1.0e-3 m, scaling or not (measured
+  1.34e-3 m at 0.5 s).
 """
 
 from __future__ import annotations

@@ -3,9 +3,12 @@
 :func:`compare` runs the predictive controller and the local QP at k = 1 and k = 2 and the
 pseudo-inverse (velocity level), and writes into a folder
 
-- ``metrics.json``: one metrics object per run (DESIGN.md §4), plus ``saturated_cycles``
-  (cycles with some joint's command at its bound);
-- ``metrics.md``: the same as a Markdown table, with the paper's claims as measured factors;
+- ``metrics.json``: an array of one metrics object per run, each the same record as
+  ``predik run --json`` writes (:class:`~predik.simulation.metrics.RunMetrics`; schema
+  :data:`COMPARISON_SCHEMA`);
+- ``metrics.md``: the same as a Markdown table (the command line's table,
+  :func:`~predik.simulation.metrics.render_metrics`), with the paper's claims as measured
+  factors;
 - ``fig1_arm.png``: the arm along the circle (the paper's Figure 1);
 - ``fig2_velocities_k1.png``, ``fig3_velocities_k2.png``, ``fig4_accelerations_k2.png``: the
   local QP (dashed magenta) against the predictive controller (solid blue), as Figures 2-4;
@@ -17,17 +20,17 @@ pseudo-inverse (velocity level), and writes into a folder
 from __future__ import annotations
 
 import json
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
-
-import numpy as np
 
 from .exceptions import InvalidInputError
 from .scenarios.loader import load_scenario
 from .scenarios.scenario import Scenario, peer_baselines
 from .simulation.loop import RunResult, simulate
+from .simulation.metrics import METRICS_SCHEMA, RunMetrics, render_metrics
+from .simulation.metrics import saturated_cycles as _saturated_cycles
 
 RunSpec = tuple[str, int]
 """``(controller kind, order k)``."""
@@ -49,6 +52,15 @@ FIGURES: tuple[str, ...] = (
 
 ComparisonProgress = Callable[[str, int, int], None]
 """``progress(run label, cycles done, cycles total)``."""
+
+COMPARISON_SCHEMA: dict[str, Any] = {
+    "$schema": "https://json-schema.org/draft/2020-12/schema",
+    "title": "predik compare metrics.json",
+    "type": "array",
+    "items": {key: value for key, value in METRICS_SCHEMA.items() if key != "$schema"},
+}
+"""JSON Schema of ``metrics.json``: an array of
+:data:`~predik.simulation.metrics.METRICS_SCHEMA`, one per run."""
 
 
 @dataclass
@@ -91,17 +103,17 @@ class Comparison:
         return None
 
     @property
-    def metrics(self) -> list[dict[str, Any]]:
+    def metrics(self) -> list[RunMetrics]:
         """One metrics object per run."""
         return [run.result.metrics for run in self.runs]
 
 
 def saturated_cycles(result: RunResult, scenario: Scenario, tolerance: float = 1e-9) -> int:
-    """Cycles in which some joint's command u = q^(k) lies at its bound (within tolerance)."""
-    lo, hi = scenario.bounds.of(result.log.order)
-    command = result.log.command
-    at_bound = (command >= hi - tolerance) | (command <= lo + tolerance)
-    return int(np.count_nonzero(at_bound.any(axis=1)))
+    """Cycles in which some joint's command u = q^(k) lies at its bound (within tolerance).
+
+    Every run's metrics carry it as ``saturated_cycles`` (at the default tolerance).
+    """
+    return _saturated_cycles(result.log, scenario.bounds, tolerance)
 
 
 def run_comparison(
@@ -142,7 +154,6 @@ def run_comparison(
             scenario=spec.name,
             progress=callback,
         )
-        result.metrics["saturated_cycles"] = saturated_cycles(result, spec)
         done.append(ComparisonRun(kind, order, result))
     return Comparison(spec, done)
 
@@ -156,14 +167,18 @@ def _labelled(progress: ComparisonProgress, label: str) -> Callable[[int, int], 
     return callback
 
 
-def _metric(metrics: Sequence[dict[str, Any]], kind: str, order: int) -> dict[str, Any] | None:
+MetricsLike = Mapping[str, Any]
+"""A run's metrics as read by :func:`paper_claims` (a :class:`RunMetrics`, or parsed JSON)."""
+
+
+def _metric(metrics: Sequence[MetricsLike], kind: str, order: int) -> MetricsLike | None:
     for m in metrics:
         if m["controller"] == kind and m["order"] == order:
             return m
     return None
 
 
-def paper_claims(metrics: Sequence[dict[str, Any]]) -> dict[str, float]:
+def paper_claims(metrics: Sequence[MetricsLike]) -> dict[str, float]:
     """The paper's claims (Section 4) as measured numbers.
 
     Returns (entries whose runs are missing are left out):
@@ -192,34 +207,19 @@ def paper_claims(metrics: Sequence[dict[str, Any]]) -> dict[str, float]:
     return claims
 
 
-def _g(value: float) -> str:
-    return f"{value:.3g}"
+def metrics_markdown(metrics: Sequence[RunMetrics], title: str = "") -> str:
+    """A Markdown table of the runs, followed by the paper's claims as factors.
 
-
-def metrics_markdown(metrics: Sequence[dict[str, Any]], title: str = "") -> str:
-    """A Markdown table of the runs, followed by the paper's claims as factors."""
-    header = (
-        "| controller | k | task error max [m] | task error rms [m] | violation q / q̇ / q̈ "
-        "| peak abs q̇ [rad/s] | peak abs q̈ [rad/s²] | peak abs q⃛ [rad/s³] | control rms "
-        "| saturated cycles | fallback cycles | cycle median [µs] |"
-    )
+    The table is the command line's (:func:`~predik.simulation.metrics.render_metrics`).
+    """
     lines = [f"## {title}", ""] if title else []
-    lines += [header, "|" + "---|" * 12]
-    for m in metrics:
-        v, peak = m["violation"], m["peak"]
-        lines.append(
-            f"| {m['controller']} | {m['order']} | {_g(m['task_error_max'])} "
-            f"| {_g(m['task_error_rms'])} "
-            f"| {_g(v['position'])} / {_g(v['velocity'])} / {_g(v['acceleration'])} "
-            f"| {_g(peak['velocity'])} | {_g(peak['acceleration'])} | {_g(peak['jerk'])} "
-            f"| {_g(m['control_rms'])} | {m.get('saturated_cycles', '-')} "
-            f"| {m['fallback_cycles']} | {m['cycle_time_s']['median'] * 1e6:.0f} |"
-        )
     lines += [
+        render_metrics(metrics).to_markdown(),
         "",
         "Control rms: RMS of the applied command (rad/s for k = 1, rad/s² for k = 2). "
         "Peaks of derivatives above the command are backward finite differences. "
-        "Violations: largest excess beyond a bound (0: none).",
+        "Violations: largest excess beyond a bound (0: none). Saturated cycles: a joint's "
+        "command at its bound.",
     ]
     claims = paper_claims(metrics)
     if claims:
@@ -317,7 +317,7 @@ def compare(
     *,
     duration: float | None = None,
     progress: ComparisonProgress | None = None,
-) -> list[dict[str, Any]]:
+) -> list[RunMetrics]:
     """Run the comparison and write its files into ``out``; return the metrics of every run.
 
     Args:

@@ -50,3 +50,11 @@ class SolverError(PredikError):
 
 class WorkspaceError(InvalidInputError):
     """A Cartesian reference leaves the reachable workspace of the robot."""
+
+
+class RobotModelError(InvalidInputError):
+    """A URDF file is missing or malformed, or names a frame or joint that does not exist.
+
+    Raised by :class:`~predik.robots.pinocchio.PinocchioRobot` (the ``[robots]`` extra); defined
+    here so that catching it needs no Pinocchio.
+    """

@@ -13,7 +13,8 @@ closed form
 
 which is eqs. (18)–(23) evaluated exactly (no matrix exponential). With the ``"hold"`` tail the
 last step never ends, so its second term is dropped. For ``d = k`` the input itself is returned,
-as a left limit: at a step end :math:`b_i` the value is :math:`u_i` (DESIGN.md §3).
+as a left limit: at a step end :math:`b_i` the value is :math:`u_i` (docs/design.md,
+"Task instants").
 
 Orderings follow the paper: ξ is joint-major (15); the stacked input
 :math:`u_{(\bar t)} = [u(b_1); …; u(b_c)]` and the predictions

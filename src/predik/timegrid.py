@@ -6,7 +6,7 @@ All times are relative to the current instant t0 and in seconds. The input is a 
 ``Δt̄ = [b_1 - b_0, …, b_c - b_{c-1}]`` is :attr:`TimeGrid.control_durations`.
 
 Table 1 lists t̄ as ``0, T, …, 5T, 10T, …, 25T``: these are the instants at which the steps
-*start*; see DESIGN.md §3 and :meth:`TimeGrid.from_step_starts`.
+*start*; see docs/design.md, "Control instants", and :meth:`TimeGrid.from_step_starts`.
 """
 
 from __future__ import annotations
@@ -150,9 +150,9 @@ class TimeGrid:
 
         The steps end at T, factor·T, factor²·T, …: the control horizon covers most of the
         0.705 s prediction horizon with few steps, so the plan can brake before a far bound
-        instead of coasting into it with the zero tail (the k = 2 infeasibility of DESIGN.md
-        §3), at the cost of a coarse input far ahead (the paper's argument for irregular
-        instants).
+        instead of coasting into it with the zero tail (the k = 2 infeasibility of
+        docs/design.md, "The zero tail's coast"), at the cost of a coarse input far ahead (the
+        paper's argument for irregular instants).
 
         Args:
             sample_time: T [s].

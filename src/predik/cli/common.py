@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
@@ -17,6 +17,7 @@ from rich.table import Table
 from ..exceptions import PredikError
 from ..scenarios.loader import load_scenario
 from ..scenarios.scenario import Scenario
+from ..simulation.metrics import RunMetrics, render_metrics
 
 console = Console(stderr=True)
 
@@ -60,40 +61,14 @@ def progress_bar(description: str, total: int) -> Iterator[Any]:
         yield update
 
 
-def _fmt(value: float, unit: str = "") -> str:
-    return f"{value:.3g}{unit}"
-
-
-def metrics_table(rows: list[dict[str, Any]], title: str = "metrics") -> Table:
-    """A readable table of DESIGN.md §4 metrics, one row per run."""
+def metrics_table(rows: Iterable[RunMetrics], title: str = "metrics") -> Table:
+    """The metrics table of ``rows`` (one per run) as a rich table, the columns of metrics.md."""
+    cells = render_metrics(rows)
     table = Table(title=title)
-    for header in (
-        "controller",
-        "k",
-        "task err max [m]",
-        "task err rms [m]",
-        "viol q / q̇ / q̈",
-        "peak |q̇| [rad/s]",
-        "peak |q̈| [rad/s²]",
-        "control rms",
-        "fallback",
-        "cycle median / p99 [µs]",
-    ):
+    for header in cells.headers:
         table.add_column(escape(header), justify="right")
-    for m in rows:
-        v = m["violation"]
-        table.add_row(
-            m["controller"],
-            str(m["order"]),
-            _fmt(m["task_error_max"]),
-            _fmt(m["task_error_rms"]),
-            f"{_fmt(v['position'])} / {_fmt(v['velocity'])} / {_fmt(v['acceleration'])}",
-            _fmt(m["peak"]["velocity"]),
-            _fmt(m["peak"]["acceleration"]),
-            _fmt(m["control_rms"]),
-            str(m["fallback_cycles"]),
-            f"{m['cycle_time_s']['median'] * 1e6:.0f} / {m['cycle_time_s']['p99'] * 1e6:.0f}",
-        )
+    for row in cells.rows:
+        table.add_row(*(escape(cell) for cell in row))
     return table
 
 

@@ -14,6 +14,11 @@ from .run import run, scenarios
 @click.version_option(__version__, prog_name="predik")
 def main() -> None:
     """predik: predictive redundancy resolution for robot manipulators."""
+    # The command line draws into files only: pyplot, if anything uses it, gets Agg. The
+    # library itself never selects a backend (its figures are matplotlib.figure.Figure).
+    import matplotlib
+
+    matplotlib.use("Agg")
 
 
 main.add_command(run)

@@ -10,35 +10,17 @@ from __future__ import annotations
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
-from enum import IntEnum
 from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..cycle.ladder import Level
 from ..exceptions import InvalidInputError
 from ..limits.bounds import JointBounds
 from ..model import zero_order_hold
 from ..tasks.task import Task
 from ..validation import FloatArray, as_float_array
-
-
-class Level(IntEnum):
-    """How a cycle was solved, from nominal to the last resort.
-
-    NOMINAL: the QP with every hard row. SOFT_TAIL: state bounds after the control horizon
-    relaxed (the hard problem was infeasible). SOFT_STATE: every state bound relaxed (with task
-    scaling, if enabled). TASK_RELAXED: the task equality turned into a penalty (the path is
-    deformed). SCALED: the task slowed in time (:mod:`predik.controllers.scaling`), bounds kept.
-    FAULT: no solution or bad data; a braking command was sent.
-    """
-
-    NOMINAL = 0
-    SOFT_TAIL = 1
-    SOFT_STATE = 2
-    TASK_RELAXED = 3
-    SCALED = 4
-    FAULT = 5
 
 
 @dataclass
@@ -182,7 +164,13 @@ class Controller(ABC):
         self._remember(state.copy(), command.copy())  # the caller gets ``command``
         total = time.perf_counter() - start
         return StepResult(
-            command, Level.FAULT, reason, iterations, solves, total - solve_time, solve_time
+            command=command,
+            level=Level.FAULT,
+            status=reason,
+            iterations=iterations,
+            solves=solves,
+            build_time=total - solve_time,
+            solve_time=solve_time,
         )
 
     def _measured_state(self, xi: ArrayLike) -> FloatArray | None:

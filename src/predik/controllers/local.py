@@ -8,8 +8,8 @@ At each cycle the command u (q̇ for k = 1, q̈ for k = 2) held over the next sa
     \quad\text{s.t.}\quad J(q)\,u = r, \quad u_{lo}(\xi) \le u \le u_{hi}(\xi),
 
 the joint-range cost (41) of the predictive controller taken at the single instant t + T, with
-:math:`q(t+T) = q + T u` (k = 1) or :math:`q + T\dot q + \tfrac{T^2}{2} u` (k = 2), the same W = I,
-q̄ = mid-range and λ. The task row r is
+:math:`q(t+T) = q + T u` (k = 1) or :math:`q + T\dot q + \tfrac{T^2}{2} u` (k = 2), the same W,
+q̄ and λ (:class:`~predik.controllers.tuning.Tuning`). The task row r is
 
 - k = 1, (3) with CLIK: :math:`r = \dot x_d(t + T/2) + K e(t)`;
 - k = 2, (4) with CLIK: :math:`r = \ddot x_d(t + T/2) - \dot J\dot q + K_d \dot e + K_p e`, with
@@ -33,11 +33,13 @@ The joint bounds become one-step bounds on u (Flacco et al. 2012):
   still stop before its upper limit) and symmetrically :math:`V_{lo}`; the acceleration bounds
   as the box.
 
-Fallback (as the predictive controller, never a crash): if the hard QP is infeasible the
+Fallback (as the predictive controller, never a crash): the shared ladder of
+:mod:`predik.cycle.ladder` without task scaling. If the hard QP is infeasible the
 state-derived rows (position, velocity, braking) become soft and the box on u stays hard
 (:attr:`Level.SOFT_STATE`); if that fails too, the task equality becomes a penalty
-(:attr:`Level.TASK_RELAXED`); if every solve fails the braking command is sent
-(:attr:`Level.FAULT`). Each cycle's level is reported in :class:`StepResult`.
+(:attr:`Level.TASK_RELAXED`), first with the rows hard, then with every row soft and no task;
+if every solve fails the braking command is sent (:attr:`Level.FAULT`). Each cycle's level is
+reported in :class:`StepResult`.
 """
 
 from __future__ import annotations
@@ -49,13 +51,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..cycle.ladder import CycleSolution, FallbackLadder, fallback_ladder
 from ..exceptions import InvalidInputError, PredikError
 from ..limits.bounds import JointBounds
 from ..qp.problem import QuadraticProgram
-from ..qp.solvers import QPSolution, QPSolver, make_solver
+from ..qp.solvers import make_solver
 from ..tasks.task import Task, check_initial_error
 from ..validation import FloatArray, as_order, as_positive_float
-from .base import Controller, Level, StepResult, as_initial_state
+from .base import Controller, StepResult, as_initial_state
+from .tuning import Tuning
 
 
 @dataclass(frozen=True)
@@ -66,7 +70,9 @@ class LocalQPConfig:
         order: k: 1 for the velocity-level QP (3), 2 for the acceleration-level QP (4).
         sample_time: T [s].
         input_weight: λ of the cost (the scenario's λ, 5·10⁻³ in the paper).
-        range_weight: Weight of ‖q(t + T) − q̄‖² (W = √range_weight · I).
+        range_weight: W of ‖W(q(t + T) − q̄)‖², as in (41): None (identity), a scalar, a
+            diagonal ``(n,)`` or an ``(n, n)`` matrix.
+        range_reference: q̄ [rad], ``(n,)``; None: the middle of the position bounds.
         clik_gain: K [1/s]; k = 2 uses K_p = K², K_d = 2K. 0 disables the feedback.
         rate_limit: k = 1 only: also bound q̈ through the previous command (and add the
             braking-distance term), which the predictive controller does not do by default.
@@ -79,12 +85,13 @@ class LocalQPConfig:
     order: int = 1
     sample_time: float = 1e-3
     input_weight: float = 5e-3
-    range_weight: float = 1.0
+    range_weight: ArrayLike | None = None
+    range_reference: ArrayLike | None = None
     clik_gain: float = 100.0
     rate_limit: bool = False
     solver: str = "daqp"
     solver_settings: dict[str, Any] = field(default_factory=dict)
-    task_penalty: float = 1e6
+    task_penalty: float = 1e4
     start_tolerance: float = 1e-3
 
     def __post_init__(self) -> None:
@@ -95,10 +102,41 @@ class LocalQPConfig:
             )
         as_positive_float("sample_time", self.sample_time)
         as_positive_float("input_weight", self.input_weight)
-        as_positive_float("range_weight", self.range_weight, allow_zero=True)
         as_positive_float("clik_gain", self.clik_gain, allow_zero=True)
         as_positive_float("task_penalty", self.task_penalty)
         as_positive_float("start_tolerance", self.start_tolerance)
+        self.tuning  # noqa: B018 - validates W and q̄
+
+    @property
+    def tuning(self) -> Tuning:
+        """The shared settings of this configuration."""
+        return Tuning(
+            sample_time=self.sample_time,
+            clik_gain=self.clik_gain,
+            input_weight=self.input_weight,
+            range_weight=self.range_weight,
+            range_reference=self.range_reference,
+            solver=self.solver,
+            solver_settings=dict(self.solver_settings),
+            task_penalty=self.task_penalty,
+            start_tolerance=self.start_tolerance,
+        )
+
+    @classmethod
+    def from_tuning(cls, tuning: Tuning, **options: Any) -> LocalQPConfig:
+        """The local QP of ``tuning``; ``options``: ``order`` and ``rate_limit``."""
+        return cls(
+            sample_time=tuning.sample_time,
+            input_weight=tuning.input_weight,
+            range_weight=tuning.range_weight,
+            range_reference=tuning.range_reference,
+            clik_gain=tuning.clik_gain,
+            solver=tuning.solver,
+            solver_settings=dict(tuning.solver_settings),
+            task_penalty=tuning.task_penalty,
+            start_tolerance=tuning.start_tolerance,
+            **options,
+        )
 
 
 def one_step_bounds(
@@ -179,18 +217,20 @@ class LocalQPController(Controller):
         # q(t + T) = a(ξ) + beta u with a = Σ_{d<k} T^d/d! q^(d), beta = T^k / k!.
         self._powers = np.array([T**d / float(np.prod(np.arange(1, d + 1))) for d in range(k)])
         self._beta = T**k / (1.0 if k == 1 else 2.0)
-        w, lam = self.config.range_weight, self.config.input_weight
-        self._H = 2.0 * (w * self._beta**2 + lam) * np.eye(n)  # (n, n)
+        tuning = self.config.tuning
+        WtW = tuning.weight_matrix(n).T @ tuning.weight_matrix(n)
+        self._WtW = WtW
+        # ‖W(a + β u − q̄)‖² + λ‖u‖²: H = 2(β² WᵀW + λ I), g = 2β WᵀW (a − q̄).
+        self._H = 2.0 * (self._beta**2 * WtW + self.config.input_weight * np.eye(n))
         self._H.setflags(write=False)
-        self._q_bar = bounds.mid_range
+        self._q_bar = tuning.reference(bounds.mid_range)
         self._lb, self._ub = bounds.of(k)
         self._rows = 1 if (k == 1 and not self.config.rate_limit) else 2
         self._G = np.tile(np.eye(n), (self._rows, 1))  # (r n, n)
         self._G.setflags(write=False)
-        self._solver: QPSolver = make_solver(self.config.solver, self.config.solver_settings)
-        self._fallback_solver: QPSolver = make_solver(
-            self.config.solver, self.config.solver_settings
-        )
+        solver = make_solver(self.config.solver, self.config.solver_settings)
+        self._solver = solver.workspace()
+        self.ladder = FallbackLadder(fallback_ladder(self.config.task_penalty), solver)
         self._previous: FloatArray = np.zeros(n)  # k = 1: last velocity command [rad/s]
         self._started = False
         self.problem: QuadraticProgram | None = None
@@ -213,7 +253,7 @@ class LocalQPController(Controller):
         self._previous = np.zeros(self.n_joints)  # the arm starts at rest
         self._remember(state)
         self._solver.reset()
-        self._fallback_solver.reset()
+        self.ladder.reset()
         self._started = True
 
     def task_row(self, state: FloatArray, t: float) -> tuple[FloatArray, FloatArray]:
@@ -241,44 +281,16 @@ class LocalQPController(Controller):
         """The hard QP of the cycle at time t from the state ξ ``(n, k)``."""
         J, reference = self.task_row(state, t)
         free = state @ self._powers  # q(t + T) with u = 0, (n,)
-        g = 2.0 * self.config.range_weight * self._beta * (free - self._q_bar)
+        g = 2.0 * self._beta * (self._WtW @ (free - self._q_bar))
         previous = self._previous if (self.order == 1 and self.config.rate_limit) else None
         lo, hi = one_step_bounds(state, self.bounds, self.order, self.sample_time, previous)
         return QuadraticProgram.from_matrices(
             self._H, g, J, reference, self._G, lo.ravel(), hi.ravel(), self._lb, self._ub
         )
 
-    def _solve(self, problem: QuadraticProgram) -> tuple[QPSolution, Level]:
-        """Hard QP, then soft state rows, then the task as a penalty (module docstring)."""
-        solution = self._solver.solve(problem)
-        if solution.found:
-            return solution, Level.NOMINAL
-        soft = problem.copy()
-        soft.soft = np.concatenate(
-            (np.zeros(problem.n_eq, bool), np.ones(problem.n_inequalities, bool))
-        )
-        second = self._fallback_solver.solve(soft)
-        second.iterations += solution.iterations
-        second.solve_time += solution.solve_time
-        if second.found:
-            return second, Level.SOFT_STATE
-        rho = self.config.task_penalty
-        A_eq, b_eq = problem.A_eq, problem.b_eq
-        penalised = QuadraticProgram(
-            problem.H + 2.0 * rho * A_eq.T @ A_eq,
-            problem.g - 2.0 * rho * A_eq.T @ b_eq,
-            problem.G.copy(),
-            problem.h_lower.copy(),
-            problem.h_upper.copy(),
-            problem.lb.copy(),
-            problem.ub.copy(),
-            0,
-            np.ones(problem.n_inequalities, bool),
-        )
-        third = self._fallback_solver.solve(penalised)
-        third.iterations += second.iterations
-        third.solve_time += second.solve_time
-        return third, Level.TASK_RELAXED if third.found else Level.FAULT
+    def _solve(self, problem: QuadraticProgram) -> CycleSolution:
+        """The hard QP (warm), then the fallback ladder (module docstring)."""
+        return self.ladder.solve(problem, self._solver.solve(problem))
 
     def step(self, xi: ArrayLike, t: float) -> StepResult:
         """Build and solve the cycle's QP; the command is clipped to the box exactly."""
@@ -291,7 +303,7 @@ class LocalQPController(Controller):
         except InvalidInputError as error:  # NaN or inf from the kinematics or the reference
             return self._fault(f"task rows are not finite: {error}", start)
         try:
-            solution, level = self._solve(self.problem)
+            solution, level, solves = self._solve(self.problem)
         except (PredikError, ArithmeticError, RuntimeError, ValueError) as error:
             return self._fault(f"QP solver raised {error!r}", start, solves=1)
         if solution.x is None:
@@ -300,21 +312,20 @@ class LocalQPController(Controller):
                 start,
                 solution.solve_time,
                 solution.iterations,
-                solves=3,
+                solves,
             )
         command = np.clip(solution.x, self._lb, self._ub)
         self._previous = command if self.order == 1 else self._previous
         self._remember(state, command.copy())  # the caller gets ``command``
-        solves = 1 + int(level >= Level.SOFT_STATE) + int(level >= Level.TASK_RELAXED)
         total = time.perf_counter() - start
         return StepResult(
-            command,
-            level,
-            solution.status,
-            solution.iterations,
-            solves,
-            total - solution.solve_time,
-            solution.solve_time,
+            command=command,
+            level=level,
+            status=solution.status,
+            iterations=solution.iterations,
+            solves=solves,
+            build_time=total - solution.solve_time,
+            solve_time=solution.solve_time,
         )
 
     def _fault(

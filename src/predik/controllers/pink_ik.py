@@ -21,6 +21,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
+from ..cycle.ladder import Level
 from ..exceptions import InvalidInputError
 from ..limits.bounds import JointBounds
 from ..robots.pinocchio import PinocchioRobot
@@ -28,7 +29,7 @@ from ..tasks.orientation import OrientationReference
 from ..tasks.pose import PoseTask
 from ..tasks.task import PositionTask, Task, check_initial_error
 from ..validation import FloatArray, as_float_array, as_positive_float
-from .base import Controller, Level, StepResult, as_initial_state
+from .base import Controller, StepResult, as_initial_state
 
 try:
     import pink
@@ -166,7 +167,14 @@ class PinkController(Controller):
         except PinkError as error:
             return self._fault(f"pink failed: {error}", start)
         total = time.perf_counter() - start
-        return StepResult(np.asarray(velocity, dtype=float), Level.NOMINAL, "optimal", 0, 1, total)
+        return StepResult(
+            command=np.asarray(velocity, dtype=float),
+            level=Level.NOMINAL,
+            status="optimal",
+            iterations=0,
+            solves=1,
+            build_time=total,
+        )
 
     def _fault(self, reason: str, start: float) -> StepResult:
         """Stop the joints (the velocity-level braking command) and flag the cycle."""

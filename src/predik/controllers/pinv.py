@@ -19,14 +19,17 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..cycle.ladder import Level
 from ..limits.bounds import JointBounds
 from ..tasks.task import Task, check_initial_error
 from ..validation import FloatArray, as_positive_float
-from .base import Controller, Level, StepResult, as_initial_state
+from .base import Controller, StepResult, as_initial_state
+from .tuning import Tuning
 
 
 @dataclass(frozen=True)
@@ -53,6 +56,16 @@ class PseudoInverseConfig:
         as_positive_float("centering_gain", self.centering_gain, allow_zero=True)
         as_positive_float("rcond", self.rcond)
         as_positive_float("start_tolerance", self.start_tolerance)
+
+    @classmethod
+    def from_tuning(cls, tuning: Tuning, **options: Any) -> PseudoInverseConfig:
+        """Sample time, CLIK gain and start tolerance of ``tuning``; ``options``: the rest."""
+        return cls(
+            sample_time=tuning.sample_time,
+            clik_gain=tuning.clik_gain,
+            start_tolerance=tuning.start_tolerance,
+            **options,
+        )
 
 
 class PseudoInverseController(Controller):
@@ -124,12 +137,12 @@ class PseudoInverseController(Controller):
         level = Level.TASK_RELAXED if saturated else Level.NOMINAL
         elapsed = time.perf_counter() - start
         return StepResult(
-            command,
-            level,
-            "saturated" if saturated else "optimal",
-            0,
-            0,
-            elapsed,
-            0.0,
+            command=command,
+            level=level,
+            status="saturated" if saturated else "optimal",
+            iterations=0,
+            solves=0,
+            build_time=elapsed,
+            solve_time=0.0,
             extra={"saturated_joints": float(saturated)},
         )

@@ -1,7 +1,9 @@
 """Figures: one run's profiles, the paper's comparison (Figures 1-4), task errors.
 
-Every function returns ``(fig, axes)`` and never shows anything; figures are drawn with the
-Agg backend, so they work without a display.
+Every function returns ``(fig, axes)`` and never shows anything. The figures are
+:class:`matplotlib.figure.Figure` objects on an Agg canvas, made without pyplot: they work
+without a display, and importing or calling this package never changes matplotlib's backend
+(``predik`` on the command line selects Agg for itself).
 """
 
 from .arm import arm_figure

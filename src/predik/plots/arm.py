@@ -5,14 +5,12 @@ from __future__ import annotations
 from typing import Any
 
 import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ..exceptions import InvalidInputError
 from ..simulation.log import RunLog
 from ..tasks.task import Task
+from .files import new_figure
 
 
 def arm_figure(
@@ -43,7 +41,8 @@ def arm_figure(
     if not isinstance(instants, int) or instants < 1:
         raise InvalidInputError(f"instants must be a positive integer, got {instants!r}")
     reference = getattr(task, "reference", None)
-    fig, ax = plt.subplots(figsize=(8.6, 6.2))
+    fig = new_figure((8.6, 6.2))
+    ax = fig.subplots()
     if reference is not None:
         times = np.linspace(0.0, reference.duration, 721)
         path = np.asarray(reference.evaluate(times)[0])
@@ -58,7 +57,7 @@ def arm_figure(
     indices = np.unique(np.linspace(0, last, instants, endpoint=instants == 1).astype(int))
     if points_of is not None and getattr(robot, "position_dim", 0) == 2:
         frames = np.asarray(points_of(log.positions[indices]))  # (instants, n + 1, 2)
-        colors = plt.cm.viridis(np.linspace(0.0, 0.85, len(indices)))
+        colors = matplotlib.colormaps["viridis"](np.linspace(0.0, 0.85, len(indices)))
         for j, (index, frame) in enumerate(zip(indices, frames, strict=True)):
             color = "k" if j == 0 else colors[j]
             initial = " (initial)" if j == 0 else ""

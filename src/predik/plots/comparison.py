@@ -9,10 +9,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.lines import Line2D
 
@@ -21,6 +17,7 @@ from ..limits.bounds import DERIVATIVE_NAMES, UNITS, JointBounds
 from ..simulation.log import RunLog
 from ..simulation.metrics import joint_profiles
 from ..tasks.task import Task
+from .files import new_figure
 
 RUN_STYLES: dict[str, dict[str, Any]] = {
     "predictive": {"color": "tab:blue", "linestyle": "-", "linewidth": 1.4},
@@ -67,7 +64,8 @@ def profile_comparison_figure(
     lo, hi = bounds.of(derivative)
     unit = UNITS[derivative]
     symbol = ("q", "q̇", "q̈", "q⃛")[derivative]
-    fig, axes = plt.subplots(n, 1, figsize=(9, 1.9 * n + 1.0), sharex=True, squeeze=False)
+    fig = new_figure((9, 1.9 * n + 1.0))
+    axes = fig.subplots(n, 1, sharex=True, squeeze=False)
     axes = axes[:, 0]
     peaks = np.zeros(n)
     for label, kind, log in runs:
@@ -123,7 +121,8 @@ def task_error_comparison_figure(
     """
     if not runs:
         raise InvalidInputError("runs must contain at least one run, got none")
-    fig, ax = plt.subplots(figsize=(9, 3.8))
+    fig = new_figure((9, 3.8))
+    ax = fig.subplots()
     floor = 1e-12
     for label, kind, log in runs:
         error, _ = task.error_norms(log.positions, log.task_time)

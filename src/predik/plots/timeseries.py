@@ -9,15 +9,11 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 import numpy as np
 
 from ..limits.bounds import DERIVATIVE_NAMES, UNITS
 from ..simulation.metrics import joint_profiles
-from .files import save_figures
+from .files import new_figure, save_figures
 
 if TYPE_CHECKING:
     from ..scenarios.scenario import Scenario
@@ -32,7 +28,8 @@ def joint_figure(result: RunResult, scenario: Scenario, derivative: int) -> tupl
     values = profiles[derivative]
     times = log.time[: values.shape[0]]
     n = values.shape[1]
-    fig, axes = plt.subplots(n, 1, figsize=(8, 1.6 * n + 0.8), sharex=True, squeeze=False)
+    fig = new_figure((8, 1.6 * n + 0.8))
+    axes = fig.subplots(n, 1, sharex=True, squeeze=False)
     lo, hi = scenario.bounds.of(derivative)
     label = f"{DERIVATIVE_NAMES[derivative]} [{UNITS[derivative]}]"
     for i, ax in enumerate(axes[:, 0]):
@@ -52,7 +49,8 @@ def task_error_figure(result: RunResult, scenario: Scenario) -> tuple[Any, Any]:
     """Norm of the end-effector position error over time (log scale)."""
     log = result.log
     error, _ = scenario.task.error_norms(log.positions, log.task_time)
-    fig, ax = plt.subplots(figsize=(8, 3))
+    fig = new_figure((8, 3))
+    ax = fig.subplots()
     ax.semilogy(log.time, np.maximum(error, 1e-12), color="tab:blue")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("task error [m]")
@@ -80,7 +78,8 @@ def time_scaling_figure(
             run's task clock).
         title: Figure title.
     """
-    fig, axes = plt.subplots(3, 1, figsize=(8, 7), sharex=True)
+    fig = new_figure((8, 7))
+    axes = fig.subplots(3, 1, sharex=True)
     for label, result, task in runs:
         log = result.log
         error, _ = task.error_norms(log.positions, log.task_time)

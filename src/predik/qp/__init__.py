@@ -3,8 +3,10 @@
 from .problem import QuadraticProgram
 from .solvers import (
     DaqpSolver,
+    DaqpWorkspace,
     QPSolution,
     QPSolver,
+    SolverWorkspace,
     available_solvers,
     make_solver,
     register_solver,
@@ -13,9 +15,11 @@ from .solvers import (
 
 __all__ = [
     "DaqpSolver",
+    "DaqpWorkspace",
     "QPSolution",
     "QPSolver",
     "QuadraticProgram",
+    "SolverWorkspace",
     "available_solvers",
     "make_solver",
     "register_solver",

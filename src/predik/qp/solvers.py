@@ -1,8 +1,13 @@
-"""QP backends behind one small interface.
+"""QP backends behind one small interface: a stateless ``solve`` and a warm workspace.
 
-:class:`DaqpSolver` (the default) keeps one ``daqp.Model`` workspace for the whole run: the first
-call sets it up, later calls only update the data, which keeps the active set of the previous
-cycle as the warm start. Other backends implement :class:`QPSolver` the same way.
+- :meth:`QPSolver.solve` is stateless, as in qpsolvers: every call starts from scratch.
+- :meth:`QPSolver.workspace` returns a :class:`SolverWorkspace`, the warm path: it keeps the
+  backend's data between calls, so that a sequence of similar problems (one per control cycle)
+  costs an update and starts from the previous active set. Its ``solve`` takes an explicit
+  ``changed_rows``: the caller states which constraint rows changed since the last call.
+
+:class:`DaqpSolver` is the default backend; the optional ones live in :mod:`predik.qp.backends`
+and are imported when first asked for by name.
 """
 
 from __future__ import annotations
@@ -10,7 +15,7 @@ from __future__ import annotations
 import math
 import time
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from importlib import import_module
 from typing import Any, Literal
 
@@ -35,6 +40,11 @@ class QPSolution:
         solve_time: Wall-clock time of the backend call [s].
         objective: ½xᵀHx + gᵀx at x (NaN without x).
         raw: Backend-specific output (exit flag, message), for investigation.
+        residual: ``‖A_eq x − b_eq‖`` (Euclidean) at x, the equality residual every backend
+            checks before it accepts x (NaN without x). The residuals of the other rows:
+            :meth:`QuadraticProgram.violations`.
+        multipliers: Lagrange multipliers ``[box (nv); rows (n_eq + n_in)]`` where the backend
+            gives them (DAQP does; the sign is positive on an active upper bound), else ``None``.
     """
 
     x: FloatArray | None
@@ -43,6 +53,8 @@ class QPSolution:
     solve_time: float
     objective: float
     raw: dict[str, Any]
+    residual: float = math.nan
+    multipliers: FloatArray | None = field(default=None, repr=False)
 
     @property
     def found(self) -> bool:
@@ -50,25 +62,47 @@ class QPSolution:
         return self.x is not None
 
 
-class QPSolver(ABC):
-    """A QP backend. ``solve`` never raises on infeasibility: it reports it in the status."""
+class SolverWorkspace(ABC):
+    """The warm path of a backend: one workspace kept over a sequence of problems.
 
-    name: str = "abstract"
+    A workspace compares each problem with the previous one and updates only what changed,
+    starting from the previous solution or active set where the backend can.
+    """
 
     @abstractmethod
-    def solve(self, problem: QuadraticProgram) -> QPSolution:
-        """Solve ``problem``; soft rows (``problem.soft``) may be relaxed if the backend can."""
+    def solve(self, problem: QuadraticProgram, changed_rows: int | None = None) -> QPSolution:
+        """Solve ``problem``, warm from the previous call.
 
-    def reset(self) -> None:  # noqa: B027 - optional hook, stateless backends need nothing
-        """Forget any warm-start state."""
-
-    def assume_constant_rows(self, start: int | None) -> None:  # noqa: B027 - optional hook
-        """Promise that the next call has the previous call's ``H``, rows ``A[start:]`` and box.
-
-        A backend may then skip comparing them (the predictive controller's Hessian, bound
-        rows and input box are built once). ``None`` withdraws the promise; :meth:`reset` does
-        too. The default ignores the hint.
+        Args:
+            problem: The QP. Soft rows (``problem.soft``) may be relaxed if the backend can.
+            changed_rows: ``r``: the caller states that, since this workspace's previous call,
+                only ``g``, ``lower``, ``upper`` and the rows ``A[:r]`` changed (``H``, the box,
+                ``A[r:]`` and the soft mask did not), so the backend may skip comparing them.
+                ``None`` (default): anything may have changed; the backend compares.
         """
+
+    def reset(self) -> None:  # noqa: B027 - optional: workspaces without state need nothing
+        """Forget the warm start: the next call starts from scratch."""
+
+
+class QPSolver(ABC):
+    """A QP backend. Neither ``solve`` nor a workspace raises on infeasibility: it is a status.
+
+    Attributes:
+        name: The backend's name in scenario files and :func:`make_solver`.
+        settings: Backend options.
+    """
+
+    name: str = "abstract"
+    settings: dict[str, Any]
+
+    @abstractmethod
+    def workspace(self) -> SolverWorkspace:
+        """A new warm workspace of this backend, with its settings."""
+
+    def solve(self, problem: QuadraticProgram) -> QPSolution:
+        """Solve ``problem`` from scratch (stateless: a fresh workspace each call)."""
+        return self.workspace().solve(problem)
 
 
 _DAQP_INF = 1e30
@@ -77,25 +111,14 @@ _SENSE_EQUALITY, _SENSE_SOFT = 5, 8
 
 
 class DaqpSolver(QPSolver):
-    r"""DAQP (dual active set) through its reusable ``daqp.Model``, fed in LDP form.
-
-    DAQP works on the least-distance problem of the QP: with the Cholesky factor
-    :math:`H = R^T R` and :math:`v = R x`, the QP is
-    :math:`\min \tfrac12 \|v\|^2 + (R^{-T} g)^T v` subject to the rows
-    :math:`[R^{-1}; A R^{-1}]\,v` within ``[lb; lower]``, ``[ub; upper]``. DAQP recomputes
-    :math:`A R^{-1}` in full (``O(m n²)``) whenever ``A`` or ``H`` changes; this class does the
-    transformation itself and passes DAQP the identity Hessian, for which DAQP's update is only
-    ``O(m n)``. ``H`` is factorised once and kept while it does not change; only the rows of ``A``
-    that differ from the previous call are transformed again (for the predictive controller,
-    the task rows (33)). The active set of the previous call is the warm start.
+    """DAQP, the dual active-set solver, in its least-distance form (:class:`DaqpWorkspace`).
 
     Args:
         settings: DAQP settings (``primal_tol``, ``iter_limit``, …). Soft rows are relaxed
             with the penalty ``w_soft·|s| + s²/(2·rho_soft)`` on their violation s. The default
             ``w_soft = 10``, ``rho_soft = 1e-3`` makes relaxation exact for multipliers below 10
             (a soft row is then violated only when nothing satisfies it) while keeping the
-            solution smooth from cycle to cycle: with an exact penalty 1e3 times larger the
-            paper's k = 2 run chatters between ±100 rad/s² (DESIGN.md §3, measured).
+            solution smooth from cycle to cycle (docs/design.md, "Soft rows").
     """
 
     name = "daqp"
@@ -104,36 +127,45 @@ class DaqpSolver(QPSolver):
         import daqp
 
         self._daqp = daqp
-        self.settings: dict[str, Any] = {"w_soft": 10.0, "rho_soft": 1e-3}
+        self.settings = {"w_soft": 10.0, "rho_soft": 1e-3}
         self.settings.update(settings or {})
-        self._model: Any = None
-        self._signature: tuple[Any, ...] | None = None
-        self._constant_from: int | None = None
-        self._loaded: QuadraticProgram | None = None  # the problem whose H and rows DAQP holds
-        self._stale = 0  # leading rows of self._A not mirrored (transformed under a promise)
+
+    def workspace(self) -> DaqpWorkspace:
+        """A reusable ``daqp.Model`` with this solver's settings."""
+        return DaqpWorkspace(self._daqp, self.settings)
+
+
+class DaqpWorkspace(SolverWorkspace):
+    r"""One ``daqp.Model`` kept over a sequence of QPs, fed in least-distance (LDP) form.
+
+    DAQP works on the least-distance problem of the QP: with the Cholesky factor
+    :math:`H = R^T R` and :math:`v = R x`, the QP is
+    :math:`\min \tfrac12 \|v\|^2 + (R^{-T} g)^T v` subject to the rows
+    :math:`[R^{-1}; A R^{-1}]\,v` within ``[lb; lower]``, ``[ub; upper]``. DAQP recomputes
+    :math:`A R^{-1}` in full (``O(m n²)``) whenever ``A`` or ``H`` changes; this class does the
+    transformation itself and passes DAQP the identity Hessian, for which DAQP's update is only
+    ``O(m n)``. ``H`` is factorised once and kept while it does not change; only the rows of ``A``
+    that changed are transformed again (for the predictive controller, the task rows (33)). The
+    active set of the previous call is the warm start. A failed call drops the workspace.
+    """
+
+    def __init__(self, daqp: Any, settings: dict[str, Any]) -> None:
+        self._daqp = daqp
+        self.settings = settings
+        self.reset()
 
     def reset(self) -> None:
-        """Drop the workspace; the next call sets DAQP up from scratch."""
-        self._model = None
-        self._signature = None
-        self._constant_from = None
-        self._loaded = None
-        self._stale = 0
+        """Drop the ``daqp.Model``; the next call sets DAQP up from scratch."""
+        self._model: Any = None
+        self._signature: tuple[Any, ...] | None = None
+        self._stale = 0  # leading rows of self._A not mirrored (transformed without a copy)
 
-    def assume_constant_rows(self, start: int | None) -> None:
-        """Skip the comparison of ``H``, of ``A[start:]`` and of the box with the previous call.
-
-        Honoured only when the next problem is the same object as the previous one (a
-        different problem in between has its rows compared and loaded as usual).
-        """
-        self._constant_from = start
-
-    def solve(self, problem: QuadraticProgram) -> QPSolution:
+    def solve(self, problem: QuadraticProgram, changed_rows: int | None = None) -> QPSolution:
         """Set up (first call, or a new structure) or update, then solve."""
         start = time.perf_counter()
         try:
-            if self._constant_from is not None and problem is self._loaded:
-                self._update_promised(problem)
+            if changed_rows is not None and self._model is not None:
+                self._update_rows(problem, changed_rows)
             else:
                 signature = (
                     problem.n_variables,
@@ -145,27 +177,30 @@ class DaqpSolver(QPSolver):
                     flag = self._setup(problem)
                     if flag < 0:
                         self.reset()
-                        return self._failure(start, {"setup_exitflag": int(flag)})
+                        return _failure(start, {"setup_exitflag": int(flag)})
                     self._signature = signature
                 else:
                     self._update(problem)
-                self._loaded = problem
             v, fval, exitflag, info = self._model.solve()
         except (ValueError, RuntimeError, TypeError, np.linalg.LinAlgError) as error:
             self.reset()
-            return self._failure(start, {"exception": repr(error)})
+            return _failure(start, {"exception": repr(error)})
         status = _DAQP_STATUS.get(exitflag, "failed")
         iterations = info["iterations"]
         raw = {"exitflag": exitflag, "iterations": iterations}
         if status == "optimal" or status == "soft":
             solution = self._Rinv @ v  # x = R^{-1} v
             elapsed = time.perf_counter() - start
-            missed = _equality_status(problem, solution)
+            residual = equality_residual(problem, solution)
+            missed = _equality_status(problem, solution, residual)
             if missed is None:
-                return QPSolution(solution, status, iterations, elapsed, fval, raw)
+                # The rows of the LDP form are those of the QP in v = R x: same multipliers.
+                return QPSolution(
+                    solution, status, iterations, elapsed, fval, raw, residual, info["lam"]
+                )
             status = missed
         self.reset()
-        return QPSolution(None, status, iterations, time.perf_counter() - start, float("nan"), raw)
+        return QPSolution(None, status, iterations, time.perf_counter() - start, math.nan, raw)
 
     def _setup(self, problem: QuadraticProgram) -> int:
         """Factorise H, transform every row, allocate the buffers and set DAQP up."""
@@ -191,24 +226,23 @@ class DaqpSolver(QPSolver):
         flag = self._model.setup(np.eye(nv), self._f, self._M, self._bupper, self._blower, sense)
         return int(flag[0] if isinstance(flag, tuple) else flag)
 
-    def _update_promised(self, problem: QuadraticProgram) -> None:
-        """Update under the promise: only the rows before ``start`` (the task rows) changed.
+    def _update_rows(self, problem: QuadraticProgram, changed_rows: int) -> None:
+        """The explicit update: only ``g``, the rows' bounds and ``A[:changed_rows]`` changed.
 
-        They change every cycle, so they are transformed without comparing them first
-        (``self._A`` is then not their mirror: a later unpromised call transforms them again).
+        Those rows are transformed without comparing them first (they change every cycle), and
+        ``self._A`` is then not their mirror: a later compared update transforms them again.
         The box is unchanged: only the rows' bounds are written.
         """
-        start = self._constant_from
-        if start:
+        if changed_rows:
             nv = self._f.shape[0]
-            np.matmul(problem.A[:start], self._Rinv, out=self._M[nv : nv + start])
-            self._stale = max(self._stale, start)
-        self._send(problem, bool(start), box=False)
+            np.matmul(problem.A[:changed_rows], self._Rinv, out=self._M[nv : nv + changed_rows])
+            self._stale = max(self._stale, changed_rows)
+        self._send(problem, bool(changed_rows), box=False)
 
     def _update(self, problem: QuadraticProgram) -> None:
-        """Pass DAQP the new gradient, bounds and (only where A changed) LDP rows."""
+        """Compare with the previous problem; pass DAQP what changed (LDP rows where A did)."""
         nv = problem.n_variables
-        if self._stale:  # rows transformed under a promise: transform them again
+        if self._stale:  # rows transformed without a copy: transform them again
             stale, self._stale = self._stale, 0
             self._A[:stale] = problem.A[:stale]
             np.matmul(self._A[:stale], self._Rinv, out=self._M[nv : nv + stale])
@@ -218,10 +252,10 @@ class DaqpSolver(QPSolver):
         if not np.array_equal(problem.H, self._H):
             self._H[:] = problem.H
             R = np.linalg.cholesky(self._H).T
-            self._Rinv[:] = np.linalg.solve(R, np.eye(problem.n_variables))
+            self._Rinv[:] = np.linalg.solve(R, np.eye(nv))
             self._A[:] = problem.A
-            self._M[: problem.n_variables] = self._Rinv
-            np.matmul(self._A, self._Rinv, out=self._M[problem.n_variables :])
+            self._M[:nv] = self._Rinv
+            np.matmul(self._A, self._Rinv, out=self._M[nv:])
             changed = True
         else:
             changed = self._refresh_rows(problem) or forced
@@ -271,54 +305,75 @@ class DaqpSolver(QPSolver):
         np.minimum(problem.upper, _DAQP_INF, out=self._bupper_rows)
         np.maximum(problem.lower, -_DAQP_INF, out=self._blower_rows)
 
-    @staticmethod
-    def _failure(start: float, raw: dict[str, Any]) -> QPSolution:
-        return QPSolution(None, "failed", 0, time.perf_counter() - start, float("nan"), raw)
+
+def _failure(start: float, raw: dict[str, Any]) -> QPSolution:
+    return QPSolution(None, "failed", 0, time.perf_counter() - start, math.nan, raw)
 
 
-def _equality_status(problem: QuadraticProgram, x: FloatArray) -> Status | None:
-    """``"infeasible"`` if x misses the equality rows, ``"failed"`` if x is not finite, else None.
-
-    Missing means ``‖A_eq x - b‖ > 1e-6 sqrt(1 + ‖b‖²)`` (Euclidean norms: two dot products),
-    which bounds every row's residual by the same. DAQP reports an equality row whose
-    left-hand side is zero (in the predictive controller, a singular Jacobian row, e.g. an arm
-    stretched straight) as met whatever its right-hand side; the problem is then infeasible,
-    and must be reported so. A NaN in x makes the residual NaN, which fails the test too.
-    """
+def equality_residual(problem: QuadraticProgram, x: FloatArray) -> float:
+    """``‖A_eq x − b_eq‖`` (Euclidean; NaN if x is not finite), 0 without equality rows."""
     n_eq = problem.n_eq
     if n_eq == 0:
-        return None if math.isfinite(x.sum()) else "failed"
-    rhs = problem.upper[:n_eq]
+        return 0.0 if math.isfinite(x.sum()) else math.nan
     residual = problem.A[:n_eq] @ x
-    residual -= rhs
-    if residual @ residual <= 1e-12 * (1.0 + rhs @ rhs):
+    residual -= problem.upper[:n_eq]
+    return math.sqrt(residual @ residual)
+
+
+def _equality_status(problem: QuadraticProgram, x: FloatArray, residual: float) -> Status | None:
+    """``"infeasible"`` if x misses the equality rows, ``"failed"`` if x is not finite, else None.
+
+    Missing means ``‖A_eq x - b‖ > 1e-6 sqrt(1 + ‖b‖²)`` (Euclidean norms), which bounds every
+    row's residual by the same. DAQP reports an equality row whose left-hand side is zero (in
+    the predictive controller, a singular Jacobian row, e.g. an arm stretched straight) as met
+    whatever its right-hand side; the problem is then infeasible, and must be reported so. A NaN
+    in x makes the residual NaN, which fails the test too.
+    """
+    if problem.n_eq == 0:
+        return None if math.isfinite(residual) else "failed"
+    rhs = problem.upper[: problem.n_eq]
+    if residual * residual <= 1e-12 * (1.0 + rhs @ rhs):
         return None
     return "infeasible" if np.isfinite(x).all() else "failed"
 
 
-_SOLVERS: dict[str, type[QPSolver]] = {"daqp": DaqpSolver}
-_OPTIONAL = ("qpoases", "osqp", "proxqp")  # in predik.qp.backends, imported on demand
+# Every backend by name, as "module:class" (the optional ones are imported on first use, so
+# the core of predik needs none of their libraries); register_solver adds user backends.
+_BACKENDS: dict[str, str] = {
+    "daqp": "predik.qp.solvers:DaqpSolver",
+    "osqp": "predik.qp.backends.osqp:OsqpSolver",
+    "proxqp": "predik.qp.backends.proxqp:ProxqpSolver",
+    "qpoases": "predik.qp.backends.qpoases:QpoasesSolver",
+}
+_REGISTERED: dict[str, type[QPSolver]] = {}
 
 
 def register_solver(name: str, factory: type[QPSolver]) -> None:
     """Make a backend available by name to :func:`make_solver` and the scenario files."""
-    _SOLVERS[name] = factory
+    _REGISTERED[name] = factory
 
 
 def available_solvers() -> tuple[str, ...]:
     """Names accepted by :func:`make_solver`."""
-    return tuple(sorted(_SOLVERS))
+    return tuple(sorted({*_BACKENDS, *_REGISTERED}))
 
 
 def make_solver(name: str = "daqp", settings: dict[str, Any] | None = None) -> QPSolver:
-    """Instantiate a backend by name (the optional backends register on first use)."""
-    if name not in _SOLVERS and name in _OPTIONAL:
-        import_module(".backends", __package__)
-    if name not in _SOLVERS:
-        raise InvalidInputError(
-            f"unknown QP solver {name!r}; available: {', '.join(available_solvers())}"
-        )
-    return _SOLVERS[name](settings)  # type: ignore[call-arg]
+    """Instantiate a backend by name.
+
+    Raises:
+        InvalidInputError: The name is unknown.
+        ImportError: The backend's library is not installed (the ``bench`` extra has them).
+    """
+    factory = _REGISTERED.get(name)
+    if factory is None:
+        if name not in _BACKENDS:
+            raise InvalidInputError(
+                f"unknown QP solver {name!r}; available: {', '.join(available_solvers())}"
+            )
+        module, attribute = _BACKENDS[name].split(":")
+        factory = getattr(import_module(module), attribute)
+    return factory(settings)  # type: ignore[call-arg]
 
 
 def solve_qp(problem: QuadraticProgram, solver: str | QPSolver = "daqp") -> FloatArray:

@@ -13,7 +13,8 @@ first three rows are the J(q) of (2) for a position task, the bias term that of 
 
 The methods accept ``q`` of shape ``(n,)`` or ``(..., n)``. Pinocchio is C++ and scalar in q, so
 they loop over the flattened leading axes (the c ≤ ~10 control instants of a cycle) with one
-reused ``pinocchio.Data``; each call costs about a microsecond per configuration.
+reused ``pinocchio.Data`` (one Pinocchio pass per configuration; timings in
+docs/performance.md).
 """
 
 from __future__ import annotations
@@ -27,17 +28,15 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
-from ..exceptions import InvalidInputError, WorkspaceError
+from ..exceptions import InvalidInputError, RobotModelError, WorkspaceError
 from ..limits.bounds import JointBounds
 from ..validation import FloatArray, as_float_array, readonly
 from .models import GENERIC_ACCELERATION, GENERIC_JERK, model_info, model_urdf
 
+__all__ = ["PinocchioRobot", "RobotModelError"]  # RobotModelError lives in predik.exceptions
+
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _UNBOUNDED = 1e10  # |limit| beyond this in a URDF means "no limit"
-
-
-class RobotModelError(InvalidInputError):
-    """A URDF file is missing or malformed, or names a frame or joint that does not exist."""
 
 
 class PinocchioRobot:

@@ -56,7 +56,8 @@ class PlanarArm:
             raise InvalidInputError(
                 f"q must have {self.n_joints} entries in its last axis, got shape {q.shape}"
             )
-        return np.add.accumulate(q, axis=-1)  # the ufunc method: a third of np.cumsum's time
+        # The ufunc method: cheaper than np.cumsum on small arrays (docs/performance.md).
+        return np.add.accumulate(q, axis=-1)
 
     def _trig(self, q: FloatArray) -> FloatArray:
         """``[sin φ, cos φ]`` of the absolute link angles, shape ``(..., 2 n)``."""

@@ -11,15 +11,15 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Callable, Mapping
-from dataclasses import replace
 from pathlib import Path as FilePath
 from typing import Any
 
 import numpy as np
 
 from ..controllers.predictive import PredictiveConfig
+from ..controllers.tuning import Tuning
 from ..costs.base import Cost
-from ..costs.terms import InputEffort, JointRangeAvailability, MinimumEffort
+from ..costs.terms import MinimumEffort
 from ..exceptions import InvalidInputError, PredikError, ScenarioError
 from ..limits.bounds import DERIVATIVE_NAMES, JointBounds
 from ..robots.base import Robot
@@ -126,6 +126,9 @@ def per_joint(value: Any, n: int, name: str) -> np.ndarray:
 def load_scenario(name_or_path: str | FilePath) -> Scenario:
     """A built-in scenario by name, or a scenario read from a TOML file.
 
+    Args:
+        name_or_path: A built-in name (:func:`builtin_scenarios`) or the path of a TOML file.
+
     Raises:
         ScenarioError: Unknown name, missing or unreadable file, malformed content.
     """
@@ -157,7 +160,7 @@ def scenario_from_dict(
         bounds = _build_bounds(_table(data, "bounds"), robot.n_joints, default_bounds)
         task = _build_task(_table(data, "task", required=True), robot)
         task.check_workspace()
-        predictive = _build_controller(_table(data, "controller"), robot.n_joints)
+        tuning, predictive = _build_controller(_table(data, "controller"), robot.n_joints)
         q0 = _initial_configuration(_table(data, "initial"), robot, task, bounds)
         return Scenario(
             name=str(data.get("name", default_name)),
@@ -166,6 +169,7 @@ def scenario_from_dict(
             task=task,
             bounds=bounds,
             q0=q0,
+            tuning=tuning,
             predictive=predictive,
             options=dict(_table(data, "options")),
         )
@@ -290,14 +294,17 @@ def _position_task(table: Table, robot: Robot) -> Task:
     return PositionTask(robot, reference, table.get("axes"))
 
 
-_PASSED_THROUGH = (  # [controller] keys that are PredictiveConfig fields of the same name
+_SHARED = (  # [controller] keys that are Tuning fields of the same name
     "clik_gain",
-    "relinearize",
-    "rate_limit",
-    "soft_beyond_control_horizon",
     "solver",
     "solver_settings",
     "start_tolerance",
+    "task_penalty",
+)
+_PASSED_THROUGH = (  # [controller] keys that are PredictiveConfig fields of the same name
+    "relinearize",
+    "rate_limit",
+    "soft_beyond_control_horizon",
 )
 _CONTROLLER_KEYS = (
     "order",
@@ -307,6 +314,7 @@ _CONTROLLER_KEYS = (
     "cost",
     "input_weight",
     "range_weight",
+    *_SHARED,
     *_PASSED_THROUGH,
 )
 _GRID_KEYS = (
@@ -356,12 +364,12 @@ def _build_grid(value: Any, sample_time: float, tail: Any) -> TimeGrid:
     )
 
 
-def _build_cost(table: Table) -> Cost:
+def _build_cost(table: Table, tuning: Tuning) -> Cost | None:
+    """The predictive controller's cost: None for the tuning's (38)+(41), or another one."""
     where = "[controller]"
     name = text(table, "cost", where, "joint-range")
     if name == "joint-range":
-        weight = number(table, "input_weight", where, 5e-3)
-        return JointRangeAvailability(W=table.get("range_weight")) + InputEffort(weight)
+        return None
     if name == "minimum-effort":
         for key in ("input_weight", "range_weight"):
             if key in table:
@@ -378,21 +386,31 @@ _PARSERS: dict[str, Callable[[Table, str, str], Any]] = {
     "solver": lambda t, k, w: text(t, k, w, "daqp"),
     "solver_settings": lambda t, k, w: dict(_table(t, k)),
     "start_tolerance": lambda t, k, w: number(t, k, w),
+    "task_penalty": lambda t, k, w: number(t, k, w),
 }
 
 
-def _build_controller(table: Table, n: int) -> PredictiveConfig:
+def _build_controller(table: Table, n: int) -> tuple[Tuning, PredictiveConfig]:
+    """The scenario's shared tuning and its predictive controller, from ``[controller]``."""
     check_keys(table, _CONTROLLER_KEYS, "[controller]")
     where = "[controller]"
     sample_time = number(table, "sample_time", where, 1e-3)
     tail = text(table, "tail", where, "zero")
-    config = PredictiveConfig(
+    tuning = Tuning(
+        sample_time=sample_time,
+        input_weight=number(table, "input_weight", where, 5e-3),
+        range_weight=table.get("range_weight"),
+        **{key: _PARSERS[key](table, key, where) for key in _SHARED if key in table},
+    )
+    options = {key: _PARSERS[key](table, key, where) for key in _PASSED_THROUGH if key in table}
+    predictive = PredictiveConfig.from_tuning(
+        tuning,
         order=integer(table, "order", where, 2),
         grid=_build_grid(table.get("grid"), sample_time, tail),
-        cost=_build_cost(table),
+        cost=_build_cost(table, tuning),
+        **options,
     )
-    simple = {key: _PARSERS[key](table, key, where) for key in _PASSED_THROUGH if key in table}
-    return replace(config, **simple)
+    return tuning, predictive
 
 
 def _initial_configuration(

@@ -19,7 +19,7 @@ import pinocchio as pin
 from ..controllers.base import Controller
 from ..controllers.pink_ik import PinkController
 from ..controllers.predictive import PredictiveConfig
-from ..costs.terms import InputEffort, JointRangeAvailability
+from ..controllers.tuning import Tuning
 from ..exceptions import InvalidInputError, ScenarioError
 from ..limits.bounds import JointBounds
 from ..robots.base import Robot
@@ -58,15 +58,13 @@ def panda_circle() -> Scenario:
     vertical plane x = p0_x in front of the robot (the y-z plane), centre 0.15 m below p0, once
     in 4 s with a trapezoidal speed (0.5 s acceleration phase, peak 0.27 m/s), keeping its
     orientation. k = 2, 1 kHz, Table 1's 40 prediction instants (0.705 s) and 4 input steps
-    ending at 1, 8, 64 and 512 ms (:meth:`TimeGrid.growing`). With Table 1's 30 ms control
-    horizon the coast after it runs joint 4 into its limit: 611 of 4000 cycles relax the far
-    bounds, with accelerations up to 11.5 rad/s²; with steps reaching 512 ms none does (peak
-    1.9 rad/s²), and 4 steps track as well as 10 (2.4e-9 vs 2.3e-9 m) with a QP of 28 instead
-    of 70 variables (measured: cycle 154 vs 348 µs), the datasheet's
+    ending at 1, 8, 64 and 512 ms (:meth:`TimeGrid.growing`): with Table 1's 30 ms control
+    horizon the coast after it runs joint 4 into its limit and many cycles must relax the far
+    bounds; steps reaching 512 ms avoid that, and 4 steps track as well as 10 with a QP of 28
+    instead of 70 variables (the numbers: docs/design.md, "Long input steps"). The datasheet's
     acceleration and jerk limits, position and velocity limits from the URDF. The cost is
     (38)+(41) with q̄ = q0 (the posture pink's PostureTask keeps too): with the mid-range q̄ the
-    self-motion toward it drives the joints up to 2.1 rad/s, close to the Panda's 2.175 rad/s
-    limit.
+    self-motion toward it drives the joints close to the Panda's 2.175 rad/s velocity limit.
     """
     robot = PinocchioRobot.from_model("panda")
     q0 = as_float_array("home", robot_home("panda"), (robot.n_joints,))
@@ -77,6 +75,7 @@ def panda_circle() -> Scenario:
     task = PoseTask(robot, reference, FixedOrientation(R0))
     task.check_workspace()
     check_initial_error(task, q0, 1e-9)
+    tuning = Tuning(sample_time=1e-3, input_weight=5e-3, range_reference=q0)
     return Scenario(
         name="panda-circle",
         description="Franka Panda, circle r = 0.15 m in a vertical plane, orientation fixed, 4 s",
@@ -84,10 +83,9 @@ def panda_circle() -> Scenario:
         task=task,
         bounds=robot.bounds,
         q0=q0,
-        predictive=PredictiveConfig(
-            order=2,
-            grid=TimeGrid.growing(1e-3, n_control=4, factor=8.0),
-            cost=JointRangeAvailability(reference=q0) + InputEffort(5e-3),
+        tuning=tuning,
+        predictive=PredictiveConfig.from_tuning(
+            tuning, order=2, grid=TimeGrid.growing(1e-3, n_control=4, factor=8.0)
         ),
     )
 
@@ -107,7 +105,7 @@ def ur5_line() -> Scenario:
     line = Line(p0, p0 + np.asarray(UR5_LINE_DISPLACEMENT))
     task = PositionTask(robot, CartesianReference(line, Trapezoidal(UR5_LINE_DURATION, 0.5)))
     task.check_workspace()
-    cost = JointRangeAvailability(reference=q0) + InputEffort(5e-3)
+    tuning = Tuning(sample_time=1e-3, input_weight=5e-3, range_reference=q0)
     return Scenario(
         name="ur5-line",
         description="UR5, straight line of 0.36 m in 3 s, position only (3 redundant joints)",
@@ -115,7 +113,8 @@ def ur5_line() -> Scenario:
         task=task,
         bounds=robot.bounds,
         q0=q0,
-        predictive=PredictiveConfig(order=2, grid=TimeGrid.table1(1e-3), cost=cost),
+        tuning=tuning,
+        predictive=PredictiveConfig.from_tuning(tuning, order=2),
     )
 
 
@@ -233,8 +232,10 @@ def _pink(scenario: Scenario, order: int | None) -> Controller:
             f"the pink baseline needs a URDF robot, scenario {scenario.name!r} has "
             f"{scenario.robot!r}"
         )
+    tuning = scenario.tuning
+    posture = scenario.q0 if tuning.range_reference is None else tuning.range_reference
     return PinkController(
-        scenario.robot, scenario.task, scenario.bounds, scenario.sample_time, posture=scenario.q0
+        scenario.robot, scenario.task, scenario.bounds, tuning.sample_time, posture=posture
     )
 
 

@@ -9,7 +9,8 @@ from typing import Any
 import numpy as np
 
 from ..controllers.base import Controller
-from ..controllers.predictive import PredictiveConfig, PredictiveController
+from ..controllers.predictive import SHARED_FIELDS, PredictiveConfig, PredictiveController
+from ..controllers.tuning import Tuning
 from ..exceptions import InvalidInputError
 from ..limits.bounds import JointBounds
 from ..robots.base import Robot
@@ -60,7 +61,11 @@ class Scenario:
         task: The Cartesian task.
         bounds: Joint bounds.
         q0: Initial joint positions, shape ``(n,)``; the arm starts at rest.
-        predictive: Tuning of the predictive controller (its ``order`` is the default order).
+        tuning: The settings every controller kind reads (sample time, CLIK gain, λ, W, q̄,
+            solver, task penalty, start tolerance).
+        predictive: The predictive controller (its ``order`` is the default order), e.g.
+            :meth:`PredictiveConfig.from_tuning` of ``tuning``: its shared fields must agree
+            with ``tuning``.
         options: Extra settings for other controller kinds (e.g. local-QP parameters).
     """
 
@@ -70,10 +75,23 @@ class Scenario:
     task: Task
     bounds: JointBounds
     q0: FloatArray
-    predictive: PredictiveConfig = field(default_factory=PredictiveConfig)
+    tuning: Tuning
+    predictive: PredictiveConfig
     options: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        if self.predictive.grid.sample_time != self.tuning.sample_time:
+            raise InvalidInputError(
+                f"the predictive grid's sample time {self.predictive.grid.sample_time} s "
+                f"differs from the tuning's {self.tuning.sample_time} s"
+            )
+        for name in SHARED_FIELDS:
+            if getattr(self.predictive, name) != getattr(self.tuning, name):
+                raise InvalidInputError(
+                    f"the predictive controller's {name} = {getattr(self.predictive, name)!r} "
+                    f"differs from the tuning's {getattr(self.tuning, name)!r}; build it with "
+                    "PredictiveConfig.from_tuning(tuning, ...)"
+                )
         self.q0 = as_float_array("q0", self.q0, (self.bounds.n_joints,))
         if self.robot.n_joints != self.bounds.n_joints:
             raise InvalidInputError(
@@ -84,7 +102,7 @@ class Scenario:
     @property
     def sample_time(self) -> float:
         """Control period T [s]."""
-        return self.predictive.grid.sample_time
+        return self.tuning.sample_time
 
     @property
     def order(self) -> int:

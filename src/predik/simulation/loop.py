@@ -5,7 +5,6 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -14,7 +13,7 @@ from ..controllers.base import Controller
 from ..exceptions import InvalidInputError
 from ..validation import as_positive_float
 from .log import RunLog
-from .metrics import compute_metrics
+from .metrics import RunMetrics, compute_metrics
 from .plant import IntegratorPlant
 
 Progress = Callable[[int, int], None]
@@ -26,13 +25,14 @@ class RunResult:
 
     Attributes:
         log: Everything that happened, cycle by cycle.
-        metrics: The metrics of DESIGN.md §4.
+        metrics: The metrics of docs/design.md, "Metrics"
+            (:class:`~predik.simulation.metrics.RunMetrics`).
         interrupted: True if the run was stopped early (KeyboardInterrupt); the log then holds
             the cycles run so far.
     """
 
     log: RunLog
-    metrics: dict[str, Any]
+    metrics: RunMetrics
     interrupted: bool = False
 
 
@@ -110,6 +110,6 @@ def simulate(
         scenario=scenario,
         controller=controller.name,
         qp_size=controller.qp_size(),
+        interrupted=interrupted,
     )
-    metrics["interrupted"] = interrupted
     return RunResult(log, metrics, interrupted)

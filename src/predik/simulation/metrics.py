@@ -1,16 +1,163 @@
-"""The metrics contract of DESIGN.md §4, computed from a run's log."""
+"""The metrics contract (docs/design.md, "Metrics"): typed records computed in one place.
+
+A run's metrics are a :class:`RunMetrics` (nested ``TypedDict`` records: plain, JSON-ready
+dicts whose keys, types and units are declared here). They are
+
+- computed by :func:`compute_metrics`, the one function behind :func:`~predik.simulate`,
+  ``predik run --json`` and every entry of ``predik compare``'s ``metrics.json``;
+- described by :data:`METRICS_SCHEMA`, a JSON Schema generated from the records (field
+  descriptions and units come from their ``Doc`` annotations);
+- shown by :func:`render_metrics`, one list of columns (:data:`TABLE_COLUMNS`) that gives both
+  the command line's table and ``metrics.md``.
+
+Adding a metric: declare the field in its record (type and ``Doc`` with the unit) and compute it
+in :func:`compute_metrics`; the schema follows, and mypy reports a declared key that is not
+computed. Add a :class:`Column` to :data:`TABLE_COLUMNS` to show it in the tables too.
+"""
 
 from __future__ import annotations
 
-from typing import Any
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+from typing import Annotated, Any, TypedDict, get_args, get_origin, get_type_hints
 
 import numpy as np
 
-from ..controllers.base import Level
+from ..controllers import Level
 from ..limits.bounds import DERIVATIVE_NAMES, JointBounds
 from ..tasks.task import Task
 from ..validation import FloatArray
 from .log import RunLog
+
+
+@dataclass(frozen=True)
+class Doc:
+    """What a metrics field means, with its unit; becomes the field's schema ``description``.
+
+    Attributes:
+        text: One sentence, the unit in brackets (``"[m]"``).
+    """
+
+    text: str
+
+
+@dataclass(frozen=True)
+class Keys:
+    """The fixed keys of a ``dict[str, V]`` field, made required properties in the schema.
+
+    Attributes:
+        names: The keys, in order.
+    """
+
+    names: tuple[str, ...]
+
+
+LEVEL_NAMES: tuple[str, ...] = tuple(level.name.lower() for level in Level)
+"""The keys of ``levels``: each :class:`~predik.controllers.Level`, lower-case."""
+
+
+class Violation(TypedDict):
+    """Largest excess beyond each bound over all samples and joints (0: none)."""
+
+    position: Annotated[float, Doc("Largest excess beyond a position bound [rad].")]
+    velocity: Annotated[float, Doc("Largest excess beyond a velocity bound [rad/s].")]
+    acceleration: Annotated[
+        float,
+        Doc(
+            "Largest excess beyond an acceleration bound [rad/s²] (for k = 1: of the finite "
+            "difference of the commanded velocity)."
+        ),
+    ]
+
+
+class Peak(TypedDict):
+    """Largest absolute value over all samples and joints (derivatives above k: differences)."""
+
+    velocity: Annotated[float, Doc("Peak |q̇| [rad/s].")]
+    acceleration: Annotated[float, Doc("Peak |q̈| [rad/s²].")]
+    jerk: Annotated[float, Doc("Peak |q⃛| [rad/s³].")]
+
+
+class TimingStats(TypedDict):
+    """Statistics of a per-cycle time (NaN when no cycle was run)."""
+
+    median: Annotated[float, Doc("Median over the cycles [s].")]
+    p99: Annotated[float, Doc("99th percentile over the cycles [s].")]
+    max: Annotated[float, Doc("Largest [s].")]
+    first: Annotated[float, Doc("First cycle [s] (set-up included).")]
+
+
+class QPSize(TypedDict):
+    """Size of a cycle's QP (all 0 for controllers without one)."""
+
+    variables: Annotated[int, Doc("Decision variables.")]
+    equalities: Annotated[int, Doc("Equality rows.")]
+    inequalities: Annotated[int, Doc("Inequality rows (two-sided rows counted once).")]
+
+
+class TimeScaling(TypedDict):
+    """Progress along the task when the controller slows it down (docs/design.md, "Fallbacks")."""
+
+    min: Annotated[float, Doc("Smallest progress rate [-] (1: never slowed).")]
+    final_delay_s: Annotated[
+        float, Doc("Lag of the task clock behind the time at the end of the run [s].")
+    ]
+
+
+class _RequiredMetrics(TypedDict):
+    """The keys of every run (see :class:`RunMetrics`)."""
+
+    scenario: Annotated[str, Doc("Scenario name ('' when run without one).")]
+    controller: Annotated[str, Doc("Controller name (predictive, local-qp, pinv, pink, ...).")]
+    order: Annotated[int, Doc("k: the command is q^(k).")]
+    cycles: Annotated[int, Doc("Control cycles run.")]
+    duration_s: Annotated[float, Doc("Simulated time, cycles × T [s].")]
+    task_error_max: Annotated[
+        float, Doc("Largest end-effector position error against the reference [m].")
+    ]
+    task_error_rms: Annotated[float, Doc("RMS of the end-effector position error [m].")]
+    violation: Annotated[Violation, Doc("Largest excess beyond each bound (0: none).")]
+    peak: Annotated[Peak, Doc("Peak absolute joint derivatives.")]
+    control_rms: Annotated[
+        float,
+        Doc("RMS of the applied command u = q^(k) over cycles and joints [rad/s^k]."),
+    ]
+    fallback_cycles: Annotated[int, Doc("Cycles not solved at the nominal level.")]
+    levels: Annotated[
+        dict[str, int],
+        Doc("Cycles per level of the controller (nominal, soft_tail, ...)."),
+        Keys(LEVEL_NAMES),
+    ]
+    cycle_time_s: Annotated[TimingStats, Doc("Whole control cycle, build and solve [s].")]
+    solve_time_s: Annotated[TimingStats, Doc("Time inside the QP solver per cycle [s].")]
+    qp: Annotated[QPSize, Doc("Size of the cycle's QP.")]
+    time_scaling: Annotated[TimeScaling, Doc("Slowing of the task along its path.")]
+    interrupted: Annotated[
+        bool, Doc("True if the run was stopped early (the metrics cover the cycles run).")
+    ]
+    saturated_cycles: Annotated[
+        int, Doc("Cycles with some joint's command u = q^(k) at its bound (within 1e-9).")
+    ]
+
+
+class _OrientationMetrics(TypedDict, total=False):
+    """The keys of runs on tasks with orientation rows (see :class:`RunMetrics`)."""
+
+    orientation_error_max: Annotated[
+        float, Doc("Largest end-effector orientation error (pose tasks only) [rad].")
+    ]
+    orientation_error_rms: Annotated[
+        float, Doc("RMS of the end-effector orientation error (pose tasks only) [rad].")
+    ]
+
+
+class RunMetrics(_RequiredMetrics, _OrientationMetrics):
+    """The metrics of one run (docs/design.md, "Metrics"), as written by ``predik run --json``.
+
+    A plain dict at run time: ``metrics["peak"]["acceleration"]``. Every key is present but
+    ``orientation_error_max`` and ``orientation_error_rms``, which only tasks with orientation
+    rows have. Field meanings and units are in the annotations and in :data:`METRICS_SCHEMA`.
+    """
 
 
 def joint_profiles(log: RunLog) -> dict[int, FloatArray]:
@@ -29,7 +176,7 @@ def joint_profiles(log: RunLog) -> dict[int, FloatArray]:
     return profiles
 
 
-def bound_violations(profiles: dict[int, FloatArray], bounds: JointBounds) -> dict[str, float]:
+def bound_violations(profiles: dict[int, FloatArray], bounds: JointBounds) -> Violation:
     """Largest excess beyond each bound over all samples and joints (0 if none)."""
     result = {}
     for d, name in enumerate(DERIVATIVE_NAMES[:3]):
@@ -37,23 +184,31 @@ def bound_violations(profiles: dict[int, FloatArray], bounds: JointBounds) -> di
         values = profiles[d]
         excess = np.maximum(values - hi, lo - values)
         result[name] = float(max(0.0, np.nanmax(excess))) if values.size else 0.0
-    return result
+    return Violation(
+        position=result["position"],
+        velocity=result["velocity"],
+        acceleration=result["acceleration"],
+    )
 
 
-def _stats(values: FloatArray) -> dict[str, float]:
+def saturated_cycles(log: RunLog, bounds: JointBounds, tolerance: float = 1e-9) -> int:
+    """Cycles in which some joint's command u = q^(k) lies at its bound (within tolerance)."""
+    lo, hi = bounds.of(log.order)
+    command = log.command
+    at_bound = (command >= hi - tolerance) | (command <= lo + tolerance)
+    return int(np.count_nonzero(at_bound.any(axis=1)))
+
+
+def _stats(values: FloatArray) -> TimingStats:
     if values.size == 0:
-        return {
-            "median": float("nan"),
-            "p99": float("nan"),
-            "max": float("nan"),
-            "first": float("nan"),
-        }
-    return {
-        "median": float(np.median(values)),
-        "p99": float(np.percentile(values, 99)),
-        "max": float(values.max()),
-        "first": float(values[0]),
-    }
+        nan = float("nan")
+        return TimingStats(median=nan, p99=nan, max=nan, first=nan)
+    return TimingStats(
+        median=float(np.median(values)),
+        p99=float(np.percentile(values, 99)),
+        max=float(values.max()),
+        first=float(values[0]),
+    )
 
 
 def compute_metrics(
@@ -64,21 +219,34 @@ def compute_metrics(
     scenario: str = "",
     controller: str = "",
     qp_size: dict[str, int] | None = None,
-) -> dict[str, Any]:
-    """The metrics of DESIGN.md §4 (plus a few diagnostics) as a JSON-ready dict.
+    interrupted: bool = False,
+) -> RunMetrics:
+    """The metrics of docs/design.md, "Metrics" (plus a few diagnostics) of a run, JSON-ready.
 
     The task error is measured against the reference at the nominal time of each sample
     (against the scaled task time when the controller slows the task down, reported in
     ``time_scaling``).
+
+    Args:
+        log: The run's log (trimmed to the cycles run).
+        task: The task tracked.
+        bounds: The joint bounds of the run.
+        scenario: Scenario name written into the metrics.
+        controller: Controller name written into the metrics.
+        qp_size: ``Controller.qp_size()``; ``None``: no QP (all 0).
+        interrupted: Whether the run was stopped early.
     """
     profiles = joint_profiles(log)
     position_error, orientation_error = task.error_norms(log.positions, log.task_time)
     levels = np.asarray(log.level)
-    peak = {
-        name: float(np.abs(profiles[d]).max()) if profiles[d].size else 0.0
-        for d, name in ((1, "velocity"), (2, "acceleration"), (3, "jerk"))
-    }
-    metrics: dict[str, Any] = {
+    size = qp_size or {}
+    orientation: _OrientationMetrics = {}
+    if task.orientation_rows:
+        orientation = {
+            "orientation_error_max": float(orientation_error.max()),
+            "orientation_error_rms": float(np.sqrt(np.mean(orientation_error**2))),
+        }
+    metrics: RunMetrics = {
         "scenario": scenario,
         "controller": controller,
         "order": log.order,
@@ -87,19 +255,179 @@ def compute_metrics(
         "task_error_max": float(position_error.max()),
         "task_error_rms": float(np.sqrt(np.mean(position_error**2))),
         "violation": bound_violations(profiles, bounds),
-        "peak": peak,
+        "peak": {
+            "velocity": _peak(profiles[1]),
+            "acceleration": _peak(profiles[2]),
+            "jerk": _peak(profiles[3]),
+        },
         "control_rms": float(np.sqrt(np.mean(log.command**2))) if log.command.size else 0.0,
         "fallback_cycles": int(np.count_nonzero(levels > Level.NOMINAL)),
         "levels": {level.name.lower(): int(np.count_nonzero(levels == level)) for level in Level},
         "cycle_time_s": _stats(log.cycle_time),
         "solve_time_s": _stats(log.solve_time),
-        "qp": qp_size or {"variables": 0, "equalities": 0, "inequalities": 0},
+        "qp": {
+            "variables": int(size.get("variables", 0)),
+            "equalities": int(size.get("equalities", 0)),
+            "inequalities": int(size.get("inequalities", 0)),
+        },
         "time_scaling": {
             "min": float(log.time_scaling.min()) if log.time_scaling.size else 1.0,
             "final_delay_s": float(log.time[-1] - log.task_time[-1]),
         },
+        **orientation,
+        "interrupted": interrupted,
+        "saturated_cycles": saturated_cycles(log, bounds),
     }
-    if task.orientation_rows:
-        metrics["orientation_error_max"] = float(orientation_error.max())
-        metrics["orientation_error_rms"] = float(np.sqrt(np.mean(orientation_error**2)))
     return metrics
+
+
+def _peak(values: FloatArray) -> float:
+    return float(np.abs(values).max()) if values.size else 0.0
+
+
+# --- JSON Schema, generated from the records ---------------------------------------------
+
+_JSON_TYPES: dict[type, str] = {bool: "boolean", int: "integer", float: "number", str: "string"}
+
+
+def _is_typeddict(tp: Any) -> bool:
+    return isinstance(tp, type) and issubclass(tp, dict) and hasattr(tp, "__required_keys__")
+
+
+def _schema_of(tp: Any, metadata: tuple[Any, ...] = ()) -> dict[str, Any]:
+    """The JSON Schema of one annotation; ``metadata`` is what ``Annotated`` added to it."""
+    if get_origin(tp) is Annotated:
+        inner, *extra = get_args(tp)
+        return _schema_of(inner, (*metadata, *extra))
+    keys = next((item for item in metadata if isinstance(item, Keys)), None)
+    schema: dict[str, Any]
+    if _is_typeddict(tp):
+        schema = _object_schema(tp)
+    elif get_origin(tp) is dict:
+        value = _schema_of(get_args(tp)[1])
+        schema = {"type": "object"}
+        if keys is None:
+            schema["additionalProperties"] = value
+        else:
+            schema["properties"] = {name: dict(value) for name in keys.names}
+            schema["required"] = list(keys.names)
+            schema["additionalProperties"] = False
+    elif tp in _JSON_TYPES:
+        schema = {"type": _JSON_TYPES[tp]}
+    else:
+        raise TypeError(f"no JSON Schema for the metrics annotation {tp!r}")
+    for item in metadata:
+        if isinstance(item, Doc):
+            schema["description"] = item.text  # the field's meaning, over its record's
+    return schema
+
+
+def _object_schema(record: type) -> dict[str, Any]:
+    hints = get_type_hints(record, include_extras=True)
+    doc = (record.__doc__ or "").strip().splitlines()
+    schema: dict[str, Any] = {"type": "object"}
+    if doc:
+        schema["description"] = doc[0]
+    schema["properties"] = {name: _schema_of(hint) for name, hint in hints.items()}
+    required: frozenset[str] = record.__required_keys__  # type: ignore[attr-defined]
+    schema["required"] = [name for name in hints if name in required]
+    schema["additionalProperties"] = False
+    return schema
+
+
+def metrics_schema() -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of one run's metrics, generated from :class:`RunMetrics`.
+
+    Every record is an object with ``additionalProperties: false``: a key computed but not
+    declared in the records fails validation.
+    """
+    return {
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "title": "predik run metrics",
+        **_object_schema(RunMetrics),
+    }
+
+
+METRICS_SCHEMA: dict[str, Any] = metrics_schema()
+"""JSON Schema of ``predik run --json`` and of each entry of ``predik compare``'s
+``metrics.json`` (which holds an array of them)."""
+
+
+# --- One renderer: the command line's table and metrics.md -------------------------------
+
+
+def _g(value: float) -> str:
+    return f"{value:.3g}"
+
+
+def _violations(m: RunMetrics) -> str:
+    v = m["violation"]
+    return f"{_g(v['position'])} / {_g(v['velocity'])} / {_g(v['acceleration'])}"
+
+
+def _cycle_time(m: RunMetrics) -> str:
+    t = m["cycle_time_s"]
+    return f"{t['median'] * 1e6:.0f} / {t['p99'] * 1e6:.0f}"
+
+
+@dataclass(frozen=True)
+class Column:
+    """One column of the metrics table.
+
+    Attributes:
+        label: Header, with the unit in brackets (plain text; escaped by each output).
+        cell: The cell of one run.
+    """
+
+    label: str
+    cell: Callable[[RunMetrics], str]
+
+
+TABLE_COLUMNS: tuple[Column, ...] = (
+    Column("controller", lambda m: m["controller"]),
+    Column("k", lambda m: str(m["order"])),
+    Column("task error max [m]", lambda m: _g(m["task_error_max"])),
+    Column("task error rms [m]", lambda m: _g(m["task_error_rms"])),
+    Column("violation q / q̇ / q̈", _violations),
+    Column("peak |q̇| [rad/s]", lambda m: _g(m["peak"]["velocity"])),
+    Column("peak |q̈| [rad/s²]", lambda m: _g(m["peak"]["acceleration"])),
+    Column("peak |q⃛| [rad/s³]", lambda m: _g(m["peak"]["jerk"])),
+    Column("control rms", lambda m: _g(m["control_rms"])),
+    Column("saturated cycles", lambda m: str(m["saturated_cycles"])),
+    Column("fallback cycles", lambda m: str(m["fallback_cycles"])),
+    Column("cycle median / p99 [µs]", _cycle_time),
+)
+"""The columns of the metrics table, in order (the CLI's table and ``metrics.md``)."""
+
+
+@dataclass(frozen=True)
+class MetricsTable:
+    """The metrics of several runs as text cells, one row per run.
+
+    Attributes:
+        headers: Column labels (:data:`TABLE_COLUMNS`).
+        rows: One tuple of cells per run.
+    """
+
+    headers: tuple[str, ...]
+    rows: tuple[tuple[str, ...], ...]
+
+    def to_markdown(self) -> str:
+        """The table in Markdown (``|`` in cells escaped), without a trailing newline."""
+
+        def line(cells: Iterable[str]) -> str:
+            return "| " + " | ".join(cell.replace("|", "\\|") for cell in cells) + " |"
+
+        return "\n".join(
+            [line(self.headers), "|" + "---|" * len(self.headers), *map(line, self.rows)]
+        )
+
+
+def render_metrics(
+    metrics: Iterable[RunMetrics], columns: tuple[Column, ...] = TABLE_COLUMNS
+) -> MetricsTable:
+    """The cells of the metrics table of ``metrics`` (one row per run)."""
+    return MetricsTable(
+        headers=tuple(column.label for column in columns),
+        rows=tuple(tuple(column.cell(m) for column in columns) for m in metrics),
+    )

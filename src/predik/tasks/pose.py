@@ -32,7 +32,14 @@ from ..robots.base import Robot
 from ..validation import FloatArray
 from .orientation import FixedOrientation, OrientationReference, so3_log, so3_log_one
 from .reference import CartesianReference
-from .task import Task, check_clock, check_reference_reachable, instants, parse_axes
+from .task import (
+    Evaluation,
+    Task,
+    check_clock,
+    check_reference_reachable,
+    instants,
+    parse_axes,
+)
 
 
 @runtime_checkable
@@ -118,7 +125,6 @@ class PoseTask(Task):
         self.position_rows = tuple(range(len(linear)))
         self.orientation_rows = tuple(range(len(linear), self.dim))
         self.duration = max(position.duration, orientation.duration)
-        self._samples = {}  # tables of the position and orientation references by sample time
 
     def __repr__(self) -> str:
         return (
@@ -161,19 +167,17 @@ class PoseTask(Task):
         R_d, w = self.orientation.rotation_and_rate(times)
         return self._linearized(configurations, p_d[0], R_d[0], v[1:], w[1:])
 
-    def cycle_terms_on_grid(
-        self, configurations: FloatArray, sample_time: float, index: int, steps: np.ndarray
-    ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """:meth:`cycle_terms` with both references read from :class:`SampledReference` tables.
+    def reference_evaluations(self) -> tuple[Evaluation, ...]:
+        """``(p_d, ṗ_d)`` and ``(R_d, ω_d)`` of the two references at an array of times."""
+        return (self.position.position_and_velocity, self.orientation.rotation_and_rate)
 
-        See :meth:`~predik.tasks.task.Task.cycle_terms_on_grid`; the tables of each sample time
-        are kept by the task (made again if a reference is replaced).
-        """
-        positions, orientations = self._sample_tables(
-            sample_time, self.position.position_and_velocity, self.orientation.rotation_and_rate
-        )
-        p_d, v = positions.at(index, steps)
-        R_d, w = orientations.at(index, steps)
+    def cycle_terms_from_samples(
+        self,
+        configurations: FloatArray,
+        samples: tuple[tuple[FloatArray, FloatArray], ...],
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`cycle_terms` from the samples of both references at σ and σ + b_i."""
+        (p_d, v), (R_d, w) = samples
         return self._linearized(configurations, p_d, R_d, v, w)
 
     def _linearized(

@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike
 from ..exceptions import InvalidInputError, WorkspaceError
 from ..robots.base import Robot, position_and_jacobian
 from ..validation import FloatArray, as_float_array
-from .reference import CartesianReference, SampledReference
+from .reference import CartesianReference
 
 _AXES = "xyz"
 Evaluation = Callable[[FloatArray], tuple[FloatArray, FloatArray]]  # a reference at times t
@@ -85,39 +85,31 @@ class Task(ABC):
         q0, q_lin = configurations[0], configurations[1:]
         return self.error(q0, sigma), self.desired_velocity(sigma + offsets), self.jacobian(q_lin)
 
-    def cycle_terms_on_grid(
-        self, configurations: FloatArray, sample_time: float, index: int, steps: np.ndarray
+    def reference_evaluations(self) -> tuple[Evaluation, ...]:
+        """The task's references as unvalidated evaluations at an array of times.
+
+        A cycle on the sample grid may read them from tables of the samples k T
+        (:class:`~predik.tasks.reference.SampledReference`, kept by the cycle's workspace) and
+        pass the values to :meth:`cycle_terms_from_samples`. The default, no evaluation, makes
+        the workspace evaluate the task through :meth:`cycle_terms`. The evaluations are bound
+        methods of the references: they compare unequal once a reference is replaced, which
+        tells a workspace to make its tables again.
+        """
+        return ()
+
+    def cycle_terms_from_samples(
+        self,
+        configurations: FloatArray,
+        samples: tuple[tuple[FloatArray, FloatArray], ...],
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """:meth:`cycle_terms` at ``σ = index T`` with offsets ``steps T`` (all on the grid k T).
+        """:meth:`cycle_terms` from the references' samples at σ and at σ + offsets.
 
         Args:
             configurations: ``[q0; q̂_1; …; q̂_c]``, shape ``(c + 1, n)``.
-            sample_time: T [s].
-            index: σ / T, a non-negative integer.
-            steps: The offsets over T, non-negative increasing integers, shape ``(c,)``.
-
-        A task may read its reference from a table of the samples k T
-        (:class:`~predik.tasks.reference.SampledReference`); the default evaluates it.
+            samples: For each of :meth:`reference_evaluations`, its value at σ and its rates
+                at the control instants σ + b_i, shape ``(c, …)``.
         """
-        return self.cycle_terms(configurations, index * sample_time, steps * sample_time)
-
-    # Set by tasks that use tables: by sample time, the evaluations and their tables.
-    _samples: dict[float, tuple[tuple[Evaluation, ...], tuple[SampledReference, ...]]]
-
-    def _sample_tables(
-        self, sample_time: float, *evaluations: Evaluation
-    ) -> tuple[SampledReference, ...]:
-        """The :class:`SampledReference` of each evaluation at this sample time.
-
-        ``evaluations`` are bound methods of the task's references; the tables are made on first
-        use and made again when a reference was replaced (``task.reference = other``, or a
-        copy of the task given another one: bound methods are equal only for the same object).
-        """
-        entry = self._samples.get(sample_time)
-        if entry is None or entry[0] != evaluations:
-            entry = evaluations, tuple(SampledReference(e, sample_time) for e in evaluations)
-            self._samples[sample_time] = entry
-        return entry[1]
+        raise NotImplementedError(f"{type(self).__name__} has no reference evaluations")
 
     def check_workspace(self) -> None:  # noqa: B027 - optional hook
         """Raise :class:`~predik.exceptions.WorkspaceError` if the reference leaves reach.
@@ -184,7 +176,6 @@ class PositionTask(Task):
         self.dim = len(self._rows)
         self.position_rows = tuple(range(self.dim))
         self.duration = reference.duration
-        self._samples = {}  # tables of the reference by sample time
 
     def __repr__(self) -> str:
         return f"PositionTask(robot={self.robot!r}, reference={self.reference!r})"
@@ -217,16 +208,17 @@ class PositionTask(Task):
         p, v = self.reference.position_and_velocity(instants(sigma, offsets))
         return self._linearized(configurations, p[0], v[1:])
 
-    def cycle_terms_on_grid(
-        self, configurations: FloatArray, sample_time: float, index: int, steps: np.ndarray
-    ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """:meth:`cycle_terms` with x_d and ẋ_d read from a :class:`SampledReference`.
+    def reference_evaluations(self) -> tuple[Evaluation, ...]:
+        """``(reference.position_and_velocity,)``: x_d and ẋ_d at an array of times."""
+        return (self.reference.position_and_velocity,)
 
-        See :meth:`Task.cycle_terms_on_grid`; the table of each sample time is kept by the task
-        (made again if ``reference`` is replaced).
-        """
-        (table,) = self._sample_tables(sample_time, self.reference.position_and_velocity)
-        position, velocity = table.at(index, steps)
+    def cycle_terms_from_samples(
+        self,
+        configurations: FloatArray,
+        samples: tuple[tuple[FloatArray, FloatArray], ...],
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`cycle_terms` from x_d(σ) and ẋ_d(σ + b_i), one kinematic pass."""
+        ((position, velocity),) = samples
         return self._linearized(configurations, position, velocity)
 
     def _linearized(

@@ -107,7 +107,8 @@ class Trapezoidal(TimingLaw):
         rounding (before 0 the segment is s = 0, after T it is s = 1, both with ṡ = 0).
         """
         rate = np.interp(t, self._knots, self._rates)
-        # The methods searchsorted and take: a third of the time of np.searchsorted and [].
+        # The array methods searchsorted and take: cheaper than np.searchsorted and fancy
+        # indexing on small arrays (docs/performance.md, "Small measurements behind the code").
         start = self._segments.take(self._knots.searchsorted(t, "right"), axis=0)  # (..., 3)
         s = t - start[..., 0]
         s *= start[..., 2] + rate

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from ..problem import QuadraticProgram
-from ..solvers import QPSolution, QPSolver, Status
+from ..solvers import QPSolution, QPSolver, SolverWorkspace, Status, equality_residual
 from .soft import expand_soft_rows
 
 _OSQP_INF = 1e30
@@ -38,13 +38,28 @@ class OsqpSolver(QPSolver):
         self.warm = bool(options.pop("warm", True))
         options["verbose"] = False
         self.settings = options
-        self._solver: Any = None
-        self._shape: tuple[int, int] | None = None
+
+    def workspace(self) -> OsqpWorkspace:
+        """An OSQP object kept between calls (set up once per shape, then updated)."""
+        return OsqpWorkspace(self)
+
+
+class OsqpWorkspace(SolverWorkspace):
+    """One OSQP object over a sequence of QPs of one shape, warm-started from the last solution.
+
+    ``changed_rows`` is not used: OSQP's update takes every value anyway.
+    """
+
+    def __init__(self, solver: OsqpSolver) -> None:
+        self._osqp, self._sparse = solver._osqp, solver._sparse
+        self.settings, self.warm = solver.settings, solver.warm
+        self.w_soft, self.rho_soft = solver.w_soft, solver.rho_soft
+        self.reset()
 
     def reset(self) -> None:
-        """Drop the workspace."""
-        self._solver = None
-        self._shape = None
+        """Drop the OSQP object."""
+        self._solver: Any = None
+        self._shape: tuple[int, int] | None = None
 
     def _dense_csc(self, M: np.ndarray) -> Any:
         """CSC matrix that stores every entry (zeros too), so the pattern never changes."""
@@ -61,7 +76,7 @@ class OsqpSolver(QPSolver):
         indptr = np.concatenate(([0], np.cumsum(np.arange(1, n + 1))))
         return self._sparse.csc_matrix((H[rows, cols], rows, indptr), shape=(n, n))
 
-    def solve(self, problem: QuadraticProgram) -> QPSolution:
+    def solve(self, problem: QuadraticProgram, changed_rows: int | None = None) -> QPSolution:
         """Solve (set up on the first call or a new shape, else update the values)."""
         start = time.perf_counter()
         qp = expand_soft_rows(problem, self.w_soft, self.rho_soft)
@@ -94,6 +109,7 @@ class OsqpSolver(QPSolver):
         raw: dict[str, Any] = {"status": str(result.info.status), "iterations": iterations}
         if status == "optimal" and result.x is not None and np.isfinite(result.x).all():
             x = np.array(result.x[: problem.n_variables], dtype=float)
-            return QPSolution(x, status, iterations, elapsed, problem.objective(x), raw)
+            residual = equality_residual(problem, x)
+            return QPSolution(x, status, iterations, elapsed, problem.objective(x), raw, residual)
         self.reset()
         return QPSolution(None, status, iterations, elapsed, float("nan"), raw)

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from ..problem import QuadraticProgram
-from ..solvers import QPSolution, QPSolver, Status
+from ..solvers import QPSolution, QPSolver, SolverWorkspace, Status, equality_residual
 from .soft import expand_soft_rows
 
 _PROXQP_INF = 1e20
@@ -35,15 +35,31 @@ class ProxqpSolver(QPSolver):
         self.rho_soft = float(options.pop("rho_soft", 1e-3))
         self.warm = bool(options.pop("warm", True))
         self.eps_abs = float(options.pop("eps_abs"))
+        self.settings = {"eps_abs": self.eps_abs, "warm": self.warm}
+
+    def workspace(self) -> ProxqpWorkspace:
+        """A ProxQP dense problem kept between calls (initialised once per shape)."""
+        return ProxqpWorkspace(self)
+
+
+class ProxqpWorkspace(SolverWorkspace):
+    """One ProxQP dense problem over QPs of one shape, warm-started from the previous result.
+
+    ``changed_rows`` is not used: ProxQP's update takes every matrix anyway.
+    """
+
+    def __init__(self, solver: ProxqpSolver) -> None:
+        self._proxqp = solver._proxqp
+        self.w_soft, self.rho_soft = solver.w_soft, solver.rho_soft
+        self.warm, self.eps_abs = solver.warm, solver.eps_abs
+        self.reset()
+
+    def reset(self) -> None:
+        """Drop the ProxQP problem."""
         self._qp: Any = None
         self._shape: tuple[int, int, int] | None = None
 
-    def reset(self) -> None:
-        """Drop the workspace."""
-        self._qp = None
-        self._shape = None
-
-    def solve(self, problem: QuadraticProgram) -> QPSolution:
+    def solve(self, problem: QuadraticProgram, changed_rows: int | None = None) -> QPSolution:
         """Solve (initialise on the first call or a new shape, else update and warm start)."""
         start = time.perf_counter()
         qp = expand_soft_rows(problem, self.w_soft, self.rho_soft)
@@ -79,6 +95,7 @@ class ProxqpSolver(QPSolver):
         x_all = np.array(self._qp.results.x, dtype=float)
         if status == "optimal" and np.isfinite(x_all).all():
             x = x_all[: problem.n_variables]
-            return QPSolution(x, status, iterations, elapsed, problem.objective(x), raw)
+            residual = equality_residual(problem, x)
+            return QPSolution(x, status, iterations, elapsed, problem.objective(x), raw, residual)
         self.reset()
         return QPSolution(None, status, iterations, elapsed, float("nan"), raw)

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from ..problem import QuadraticProgram
-from ..solvers import QPSolution, QPSolver, Status
+from ..solvers import QPSolution, QPSolver, SolverWorkspace, Status, equality_residual
 from .soft import expand_soft_rows
 
 _QPOASES_INF = 1e20
@@ -36,20 +36,32 @@ class QpoasesSolver(QPSolver):
         options.update(settings or {})
         self.w_soft = float(options.pop("w_soft", 10.0))
         self.rho_soft = float(options.pop("rho_soft", 1e-3))
-        self.options = options
+        self.options = self.settings = options
+
+    def workspace(self) -> QpoasesWorkspace:
+        """A CasADi conic solver kept between calls, started from the previous solution."""
+        return QpoasesWorkspace(self)
+
+
+class QpoasesWorkspace(SolverWorkspace):
+    """One CasADi ``conic`` object per shape, with the previous primal and dual as the guess.
+
+    ``changed_rows`` is not used: CasADi takes every matrix at each call.
+    """
+
+    def __init__(self, solver: QpoasesSolver) -> None:
+        self._casadi, self.options = solver._casadi, solver.options
+        self.w_soft, self.rho_soft = solver.w_soft, solver.rho_soft
+        self.reset()
+
+    def reset(self) -> None:
+        """Drop the solver object and the warm-start guesses."""
         self._solver: Any = None
         self._shape: tuple[int, int] | None = None
         self._x0: np.ndarray | None = None
         self._lam: tuple[np.ndarray, np.ndarray] | None = None
 
-    def reset(self) -> None:
-        """Drop the solver object and the warm-start guesses."""
-        self._solver = None
-        self._shape = None
-        self._x0 = None
-        self._lam = None
-
-    def solve(self, problem: QuadraticProgram) -> QPSolution:
+    def solve(self, problem: QuadraticProgram, changed_rows: int | None = None) -> QPSolution:
         """Solve through ``casadi.conic``."""
         start = time.perf_counter()
         ca = self._casadi
@@ -86,6 +98,8 @@ class QpoasesSolver(QPSolver):
                 np.array(result["lam_a"], dtype=float).ravel(),
             )
             x = x_all[: problem.n_variables]
-            return QPSolution(x, status, 0, elapsed, problem.objective(x), raw)
+            residual = equality_residual(problem, x)
+            lam = np.concatenate(self._lam)
+            return QPSolution(x, status, 0, elapsed, problem.objective(x), raw, residual, lam)
         self.reset()
         return QPSolution(None, status, 0, elapsed, float("nan"), raw)

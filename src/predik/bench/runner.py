@@ -1,4 +1,8 @@
-"""Run every benchmark, print the tables, write bench.json and the scaling plot."""
+"""Run every benchmark, print the tables, write bench.json and the scaling plot.
+
+``predik bench`` and ``python -m predik.bench`` (or ``python -m benchmarks`` in a checkout) call
+:func:`run`.
+"""
 
 from __future__ import annotations
 
@@ -13,19 +17,25 @@ from typing import Any
 
 import numpy as np
 
-from . import bench_cycle, bench_scaling, bench_solvers
+from ..exceptions import InvalidInputError
+from . import cycle as bench_cycle
+from . import scaling as bench_scaling
+from . import solvers as bench_solvers
 
 MODES: dict[str, dict[str, Any]] = {
-    # repeats of each closed-loop run, every how many cycles a QP is kept, scaling cycles
     "quick": {"repeats": 1, "keep_every": 100, "scaling_cycles": 40, "full_sweep": False},
     "default": {"repeats": 2, "keep_every": 10, "scaling_cycles": 150, "full_sweep": False},
     "full": {"repeats": 3, "keep_every": 3, "scaling_cycles": 500, "full_sweep": True},
 }
+"""Per mode: repeats of each closed-loop run (the quietest is reported), every how many
+cycles a QP is kept for the solver comparison, cycles per scaling case, the full sweep."""
+
 PLANAR = "paper-planar4"
 PANDA = "panda-circle"
 
 
 def machine() -> dict[str, Any]:
+    """CPU model, cores, affinity, BLAS threads, Python and NumPy versions."""
     try:
         lscpu = subprocess.run(["lscpu"], capture_output=True, text=True, check=False).stdout
         model = next(
@@ -50,18 +60,22 @@ def machine() -> dict[str, Any]:
 
 
 def load_average() -> list[float] | None:
+    """The 1, 5 and 15 minute load averages (``None`` where unavailable)."""
     return [round(x, 2) for x in os.getloadavg()] if hasattr(os, "getloadavg") else None
 
 
 def us(value: float) -> str:
+    """A time [s] in µs, 9 characters wide."""
     return f"{1e6 * value:9.1f}"
 
 
 def quietest(runs: list[bench_cycle.CycleRun]) -> bench_cycle.CycleRun:
+    """The run of smallest median cycle time."""
     return min(runs, key=lambda r: float(np.median(r.cycle_time)))
 
 
 def timing_entry(run: bench_cycle.CycleRun) -> tuple[dict[str, float], dict[str, float]]:
+    """Summaries of the cycle times (with the first) and of the solve times [s]."""
     cycle = bench_cycle.summary(run.cycle_time)
     cycle["first"] = float(run.cycle_time[0])
     return cycle, bench_cycle.summary(run.solve_time)
@@ -97,6 +111,20 @@ def run(
     plot_path: str | os.PathLike[str] | None = None,
     echo: Callable[[str], Any] = print,
 ) -> dict[str, Any]:
+    """Run every benchmark of ``mode``, print the tables through ``echo``, write the files.
+
+    Args:
+        json_path: Where ``bench.json`` goes.
+        mode: A key of :data:`MODES` (``quick``, ``default``, ``full``).
+        plot_path: Where the scaling plot goes; default ``bench_scaling.png`` next to
+            ``json_path``.
+        echo: Prints one line.
+
+    Returns:
+        What was written to ``json_path``.
+
+    panda-circle (and pink) are skipped, with a message, without the ``[robots]`` extra.
+    """
     settings = MODES[mode]
     started = time.perf_counter()
     load_start = load_average()
@@ -142,7 +170,7 @@ def run(
         for _ in range(settings["repeats"]):
             predictive_runs.append(bench_cycle.run_cycle(2, 5 * keep, PANDA))
             pink_runs.append(bench_cycle.run_cycle(1, 0, PANDA, "pink"))
-    except (ImportError, KeyError, ValueError) as error:  # Pinocchio / pink not installed
+    except (ImportError, KeyError, InvalidInputError) as error:  # Pinocchio / pink not installed
         echo(f"{PANDA}: skipped ({error!r})")
     else:
         best = quietest(predictive_runs)
@@ -199,9 +227,9 @@ def run(
             f"{r['variables']:>5} {r['rows']:>5} {us(r['cycle_median_s'])} {us(r['cycle_p99_s'])} "
             f"{us(r['solve_median_s'])} {us(r['build_median_s'])}"
         )
-    json_path = Path(json_path)
-    plot_path = Path(plot_path) if plot_path else json_path.with_name("bench_scaling.png")
-    bench_scaling.plot(rows, str(plot_path))
+    json_file = Path(json_path)
+    plot_file = Path(plot_path) if plot_path else json_file.with_name("bench_scaling.png")
+    bench_scaling.plot(rows, plot_file)
     report_data = {
         "machine": machine(),
         "load_average_start": load_start,
@@ -209,10 +237,10 @@ def run(
         "mode": mode,
         "cases": cases,
         "scaling": rows,
-        "scaling_plot": str(plot_path),
+        "scaling_plot": str(plot_file),
         "wall_time_s": time.perf_counter() - started,
     }
-    json_path.write_text(json.dumps(report_data, indent=2))
+    json_file.write_text(json.dumps(report_data, indent=2))
     echo(f"load average (1, 5, 15 min) at end: {report_data['load_average_end']}")
-    echo(f"\nwrote {json_path} and {plot_path} in {report_data['wall_time_s']:.0f} s")
+    echo(f"\nwrote {json_file} and {plot_file} in {report_data['wall_time_s']:.0f} s")
     return report_data

@@ -3,27 +3,43 @@
 from __future__ import annotations
 
 import time
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from predik.controllers.predictive import PredictiveController
-from predik.costs.terms import paper_cost
-from predik.limits.bounds import JointBounds
-from predik.robots.initial import closest_configuration
-from predik.robots.planar import PlanarArm
-from predik.simulation.plant import IntegratorPlant
-from predik.tasks.paths import Circle
-from predik.tasks.reference import CartesianReference
-from predik.tasks.task import PositionTask
-from predik.tasks.timing import Trapezoidal
-from predik.timegrid import TimeGrid
+from ..controllers import PredictiveConfig, PredictiveController
+from ..costs import paper_cost
+from ..limits import JointBounds
+from ..robots.initial import closest_configuration
+from ..robots.planar import PlanarArm
+from ..simulation.plant import IntegratorPlant
+from ..tasks.paths import Circle
+from ..tasks.reference import CartesianReference
+from ..tasks.task import PositionTask
+from ..tasks.timing import Trapezoidal
+from ..timegrid import TimeGrid
+from ..validation import FloatArray
 
 T = 1e-3
-HORIZON = 0.705  # [s], Table 1's prediction horizon
+"""Sample time [s]."""
+
+HORIZON = 0.705
+"""Prediction horizon [s], Table 1's."""
+
+ScalingRow = dict[str, Any]
+"""One case: ``joints, order, control, prediction, variables, rows`` and the medians [s]
+``cycle_median_s, cycle_p99_s, solve_median_s, build_median_s``."""
 
 
-def arm_case(n: int, order: int, n_control: int, n_prediction: int):
-    """An n-link planar arm of total reach 4 m drawing the paper's circle scaled to its reach."""
+def arm_case(
+    n: int, order: int, n_control: int, n_prediction: int
+) -> tuple[PositionTask, JointBounds, FloatArray, TimeGrid]:
+    """An n-link planar arm of total reach 4 m drawing the paper's circle scaled to its reach.
+
+    Returns:
+        ``(task, bounds, q0, grid)``.
+    """
     robot = PlanarArm(np.full(n, 4.0 / n))
     half = np.pi / 2
     lower = np.full(n, -half)
@@ -40,16 +56,15 @@ def arm_case(n: int, order: int, n_control: int, n_prediction: int):
     return task, bounds, q0, grid
 
 
-def time_case(n: int, order: int, n_control: int, n_prediction: int, cycles: int) -> dict:
+def time_case(n: int, order: int, n_control: int, n_prediction: int, cycles: int) -> ScalingRow:
+    """Time ``cycles`` cycles of the predictive controller on :func:`arm_case` (first excluded)."""
     task, bounds, q0, grid = arm_case(n, order, n_control, n_prediction)
-    from predik.controllers.predictive import PredictiveConfig
-
     config = PredictiveConfig(order=order, grid=grid, cost=paper_cost(5e-3))
     ctrl = PredictiveController(task, bounds, config)
     plant = IntegratorPlant(order, n, T)
     state = np.zeros((n, order))
     state[:, 0] = q0
-    xi = state.ravel()
+    xi: FloatArray = state.ravel()
     ctrl.reset(xi)
     total, solve = np.empty(cycles), np.empty(cycles)
     for i in range(cycles):
@@ -73,7 +88,8 @@ def time_case(n: int, order: int, n_control: int, n_prediction: int, cycles: int
     }
 
 
-def sweep(cycles: int, full: bool) -> list[dict]:
+def sweep(cycles: int, full: bool) -> list[ScalingRow]:
+    """Every case of the sweep (more prediction and control counts with ``full``)."""
     joints = (4, 7, 12, 20)
     predictions = (10, 20, 40, 80, 160) if full else (10, 40, 160)
     controls = (5, 10, 20, 40) if full else (5, 10, 40)
@@ -88,13 +104,12 @@ def sweep(cycles: int, full: bool) -> list[dict]:
     return rows
 
 
-def plot(rows: list[dict], path: str) -> None:
-    import matplotlib
+def plot(rows: list[ScalingRow], path: str | Path) -> None:
+    """Write the median cycle and solve times of the sweep against each size, log-log."""
+    from ..plots.files import new_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 3, figsize=(13, 4), sharey=True)
+    fig = new_figure((13, 4))
+    axes = fig.subplots(1, 3, sharey=True)
     for ax, key, fixed, label in (
         (axes[0], "joints", {"control": 10, "prediction": 40}, "joints n (c = 10, p = 40)"),
         (
@@ -125,4 +140,3 @@ def plot(rows: list[dict], path: str) -> None:
     axes[0].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
-    plt.close(fig)

@@ -13,17 +13,22 @@ from typing import Any
 
 import numpy as np
 
-from predik.qp.problem import QuadraticProgram
-from predik.qp.solvers import make_solver
+from ..qp.problem import QuadraticProgram
+from ..qp.solvers import make_solver
+from ..validation import FloatArray
 
 BACKENDS = ("daqp", "qpoases", "osqp", "proxqp")
-# Tolerances at which each backend's x agrees with DAQP's to AGREEMENT on these QPs (ProxQP
-# at its default 1e-9 residual tolerance is off by ~5e-5 in x; at 1e-12 by ~1e-7).
+"""The backends compared, DAQP (the reference) first."""
+
 SETTINGS: dict[str, dict[str, Any]] = {
     "osqp": {"eps_abs": 1e-7, "eps_rel": 1e-7},
     "proxqp": {"eps_abs": 1e-12},
 }
-AGREEMENT = 1e-6  # largest accepted |x - x_daqp| (relative to max(1, |x_daqp|_inf))
+"""Tolerances at which each backend's x agrees with DAQP's to :data:`AGREEMENT` on these QPs
+(ProxQP at its default 1e-9 residual tolerance is off by ~5e-5 in x; at 1e-12 by ~1e-7)."""
+
+AGREEMENT = 1e-6
+"""Largest accepted |x - x_daqp| (relative to max(1, |x_daqp|_inf))."""
 
 
 def hard_problems(
@@ -44,10 +49,11 @@ def solve_all(problems: list[QuadraticProgram]) -> dict[str, dict[str, Any]]:
     """Solve the sequence with every backend in order (warm where the backend allows).
 
     Returns per backend the solve times [s] (NaN where it failed) and, for the others, the
-    per-QP largest difference from DAQP's solution relative to ``max(1, |x_daqp|_inf)``.
+    per-QP largest difference from DAQP's solution relative to ``max(1, |x_daqp|_inf)``; a
+    backend that is not installed gets ``{"error": ...}``.
     """
     out: dict[str, dict[str, Any]] = {}
-    reference: list[np.ndarray | None] = [None] * len(problems)
+    reference: list[FloatArray | None] = [None] * len(problems)
     for name in BACKENDS:
         try:
             solver = make_solver(name, SETTINGS.get(name))
@@ -63,10 +69,10 @@ def solve_all(problems: list[QuadraticProgram]) -> dict[str, dict[str, Any]]:
             if solution.x is None:
                 continue
             times[i] = elapsed
+            ref = reference[i]
             if name == "daqp":
                 reference[i] = solution.x
-            elif reference[i] is not None:
-                ref = reference[i]
+            elif ref is not None:
                 scale = max(1.0, float(np.abs(ref).max()))
                 deviation[i] = float(np.abs(solution.x - ref).max()) / scale
         out[name] = {"times": times, "deviation": deviation, "failed": int(np.isnan(times).sum())}

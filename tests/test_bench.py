@@ -1,0 +1,106 @@
+"""The benchmark runner ships in the package: predik.bench, predik bench, python -m benchmarks."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+from predik.bench import cycle, scaling
+from predik.cli.main import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    env = {k: v for k, v in os.environ.items() if k != "MPLBACKEND"}
+    return subprocess.run(
+        [sys.executable, *args], cwd=cwd, capture_output=True, text=True, env=env, check=False
+    )
+
+
+def test_bench_modules_import_outside_the_checkout(tmp_path: Path) -> None:
+    """From a folder without benchmarks/, as after a non-editable install."""
+    script = (
+        "import sys\n"
+        "import predik.bench.runner, predik.bench.instructions, predik.bench.__main__\n"
+        "assert 'benchmarks' not in sys.modules\n"
+        "print(sorted(predik.bench.runner.MODES))\n"
+    )
+    done = run("-c", script, cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == "['default', 'full', 'quick']"
+    done = run("-m", "predik.bench", "--help", cwd=tmp_path)
+    assert done.returncode == 0, done.stderr
+    assert "--quick" in done.stdout
+
+
+def test_checkout_commands_forward_to_the_package() -> None:
+    done = run("-m", "benchmarks", "--help", cwd=ROOT)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("usage: python -m benchmarks")
+    done = run("-m", "benchmarks.instructions", "--help", cwd=ROOT)
+    assert done.returncode == 0, done.stderr
+    assert "--order" in done.stdout
+    same = (
+        "from benchmarks.instructions import instructions\n"
+        "from predik.bench.instructions import instructions as packaged\n"
+        "assert instructions is packaged\n"
+    )
+    done = run("-c", same, cwd=ROOT)
+    assert done.returncode == 0, done.stderr
+
+
+def test_cli_bench_help_names_the_modes() -> None:
+    result = CliRunner().invoke(main, ["bench", "--help"])
+    assert result.exit_code == 0, result.output
+    assert "--quick" in result.output
+    assert "--full" in result.output
+
+
+def test_kept_qps_of_a_run_are_every_nth_cycle_once() -> None:
+    """3000 cycles, a QP kept every 1000: cycles 999, 1999, 2999 (the final progress call of
+    simulate() does not keep the last one twice)."""
+    run_ = cycle.run_cycle(1, keep_every=1000)
+    assert run_.problem_cycles == [999, 1999, 2999]
+    assert len(run_.problems) == len(run_.problem_statuses) == 3
+    assert run_.cycle_time.shape == run_.solve_time.shape == (3000,)
+    assert np.all(run_.solve_time <= run_.cycle_time)
+    none = cycle.run_cycle(1, keep_every=1000, controller="pinv")
+    assert none.problems == []
+
+
+def test_scaling_case_and_plot(tmp_path: Path) -> None:
+    row = scaling.time_case(4, 2, 5, 10, cycles=6)
+    assert row["variables"] == 4 * 5
+    assert 0.0 < row["solve_median_s"] <= row["cycle_median_s"]
+    rows = [row, {**row, "joints": 7}, {**row, "control": 10, "prediction": 40}]
+    path = tmp_path / "scaling.png"
+    scaling.plot(rows, path)
+    assert path.stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_quick_bench_through_the_cli(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The whole quick benchmark (about a minute) writes its JSON and plot."""
+    import json
+
+    from predik.bench import runner
+
+    monkeypatch.setitem(
+        runner.MODES,
+        "quick",
+        {"repeats": 1, "keep_every": 500, "scaling_cycles": 5, "full_sweep": False},
+    )
+    out = tmp_path / "bench.json"
+    result = CliRunner().invoke(main, ["bench", "--quick", "--json", str(out)])
+    assert result.exit_code == 0, result.output
+    data = json.loads(out.read_text())
+    assert data["mode"] == "quick"
+    assert [c["order"] for c in data["cases"][:2]] == [1, 2]
+    assert (tmp_path / "bench_scaling.png").stat().st_size > 10_000
