@@ -58,6 +58,7 @@ exclude_docs: |
 nav:
   - Home: index.md
   - Design and readings of the paper: design.md
+  - Architecture: architecture.md
   - Scenario files: scenarios.md
   - Performance: performance.md
   - Robustness: robustness.md

@@ -211,7 +211,7 @@ def test_lazy_names_import_on_first_access() -> None:
 
 
 @pytest.mark.robots
-def test_the_robots_extra_registers_its_builders_lazily() -> None:
+def test_the_robots_extra_entries_are_imported_on_first_use() -> None:
     """A TOML URDF robot, a pose task and the pink kind work from a fresh ``import predik``."""
     pytest.importorskip("pinocchio")
     found = run_python(
@@ -262,6 +262,17 @@ def test_without_pinocchio_the_core_works_and_the_extra_is_named() -> None:
             predik.get_builtin("panda-circle")
         except ScenarioError as error:
             messages["panda-circle"] = str(error)
+        try:
+            predik.get_builtin("paper-planar4").make_controller("pink")
+        except ScenarioError as error:
+            messages["pink"] = str(error)
+        for section, kind in (("robot", "urdf"), ("task", "pose")):
+            data = {"robot": {"link_lengths": [1.0, 1.0]}, "task": {}}
+            data[section] = {"type": kind}
+            try:
+                predik.scenarios.scenario_from_dict(data)
+            except ScenarioError as error:
+                messages[kind] = str(error)
         print(json.dumps({
             "lazy_in_all": [n for n in ("PinocchioRobot", "PinkController") if n in predik.__all__],
             "builtins": sorted(predik.builtin_scenarios()),
@@ -282,6 +293,68 @@ def test_without_pinocchio_the_core_works_and_the_extra_is_named() -> None:
     assert messages["panda-circle"] == (
         "scenario 'panda-circle' needs the [robots] extra: pip install \"predik[robots]\""
     )
+    for kind, what in (("pink", "controller"), ("urdf", "robot type"), ("pose", "task type")):
+        assert messages[kind] == (
+            f'{what} {kind!r} needs Pinocchio, the [robots] extra: pip install "predik[robots]"'
+        )
+
+
+# --- the scenario registries: literal tables, users' entries beside them --------------------
+
+
+@pytest.mark.parametrize(
+    "module",
+    [
+        "predik.scenarios.baselines",
+        "predik.scenarios.builtin",
+        "predik.scenarios.lazy",
+        "predik.scenarios.loader",
+        "predik.scenarios.scenario",
+        pytest.param("predik.scenarios.robots", marks=pytest.mark.robots),
+    ],
+)
+def test_every_scenarios_module_imports_alone(module: str) -> None:
+    """No import cycle: each module imports first in a fresh interpreter."""
+    if module.endswith(".robots"):
+        pytest.importorskip("pinocchio")
+    found = run_python(f"import json, {module}; print(json.dumps({{'ok': True}}))")
+    assert found == {"ok": True}
+
+
+def test_predik_entries_are_tables_and_registering_touches_only_the_users_own(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from predik.scenarios import loader, scenario
+
+    assert list(scenario._CONTROLLERS) == ["predictive", "local-qp", "pinv", "pink"]
+    assert list(scenario._PEERS) == ["pink"]
+    assert list(loader._ROBOT_TYPES) == ["planar", "urdf"]
+    assert list(loader._TASK_TYPES) == ["position", "pose"]
+    for module, name in (
+        (scenario, "_REGISTERED_CONTROLLERS"),
+        (scenario, "_REGISTERED_PEERS"),
+        (loader, "_REGISTERED_ROBOT_TYPES"),
+        (loader, "_REGISTERED_TASK_TYPES"),
+    ):
+        assert getattr(module, name) == {}, f"{name} must hold users' entries only"
+        monkeypatch.setattr(module, name, {})
+
+    paper = predik.get_builtin("paper-planar4")
+    predik.scenarios.register_controller("mine", lambda s, order: s.make_controller("pinv"))
+    predik.scenarios.register_peer_baseline("mine", 1, lambda s: True)
+    assert predik.scenarios.controller_kinds()[-1] == "mine"
+    assert predik.scenarios.peer_baselines(paper)[-1] == ("mine", 1)
+    assert type(paper.make_controller("mine")).__name__ == "PseudoInverseController"
+    predik.scenarios.register_controller("pinv", lambda s, order: s.make_controller("local-qp"))
+    assert predik.scenarios.controller_kinds().count("pinv") == 1
+    assert type(paper.make_controller("pinv")).__name__ == "LocalQPController"
+
+    predik.scenarios.register_robot_type("twin", lambda table: (predik.PlanarArm([1.0] * 4), None))
+    predik.scenarios.register_task_type("same", lambda table, robot: paper.task)
+    built = predik.scenarios.scenario_from_dict(
+        {"robot": {"type": "twin"}, "task": {"type": "same"}, "initial": {"q": paper.q0.tolist()}}
+    )
+    assert built.task is paper.task
 
 
 # --- RobotModelError ------------------------------------------------------------------------

@@ -11,9 +11,8 @@ first access, so that ``import predik`` needs no Pinocchio and does not load it.
 
 from __future__ import annotations
 
-from importlib import import_module
 from importlib.util import find_spec
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from .controllers import (
     Controller,
@@ -36,6 +35,7 @@ from .exceptions import (
     SolverError,
     WorkspaceError,
 )
+from .extras import lazy_module
 from .limits import JointBounds
 from .model import PredictionModel
 from .qp import QuadraticProgram, solve_qp
@@ -123,18 +123,4 @@ if find_spec("pinocchio") is not None:  # so that ``from predik import *`` works
     __all__ += list(_LAZY)
 
 
-def __getattr__(name: str) -> Any:
-    """Import :data:`_LAZY` names on first access (from their sub-package).
-
-    Raises:
-        ImportError: If Pinocchio is not installed; the message names the extra.
-    """
-    if name not in _LAZY:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(import_module(_LAZY[name], __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted({*globals(), *_LAZY})
+__getattr__, __dir__ = lazy_module(__name__, _LAZY, globals())

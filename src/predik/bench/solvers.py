@@ -46,7 +46,7 @@ def hard_problems(
 
 
 def solve_all(problems: list[QuadraticProgram]) -> dict[str, dict[str, Any]]:
-    """Solve the sequence with every backend in order (warm where the backend allows).
+    """Solve the sequence with every backend in order, each through one warm workspace.
 
     Returns per backend the solve times [s] (NaN where it failed) and, for the others, the
     per-QP largest difference from DAQP's solution relative to ``max(1, |x_daqp|_inf)``; a
@@ -56,7 +56,7 @@ def solve_all(problems: list[QuadraticProgram]) -> dict[str, dict[str, Any]]:
     reference: list[FloatArray | None] = [None] * len(problems)
     for name in BACKENDS:
         try:
-            solver = make_solver(name, SETTINGS.get(name))
+            solver = make_solver(name, SETTINGS.get(name)).workspace()
         except ImportError as error:
             out[name] = {"error": repr(error)}
             continue

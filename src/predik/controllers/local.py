@@ -45,7 +45,7 @@ reported in :class:`StepResult`.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
@@ -110,33 +110,16 @@ class LocalQPConfig:
     @property
     def tuning(self) -> Tuning:
         """The shared settings of this configuration."""
-        return Tuning(
-            sample_time=self.sample_time,
-            clik_gain=self.clik_gain,
-            input_weight=self.input_weight,
-            range_weight=self.range_weight,
-            range_reference=self.range_reference,
-            solver=self.solver,
-            solver_settings=dict(self.solver_settings),
-            task_penalty=self.task_penalty,
-            start_tolerance=self.start_tolerance,
-        )
+        return Tuning(**{name: getattr(self, name) for name in _SHARED})
 
     @classmethod
     def from_tuning(cls, tuning: Tuning, **options: Any) -> LocalQPConfig:
         """The local QP of ``tuning``; ``options``: ``order`` and ``rate_limit``."""
-        return cls(
-            sample_time=tuning.sample_time,
-            input_weight=tuning.input_weight,
-            range_weight=tuning.range_weight,
-            range_reference=tuning.range_reference,
-            clik_gain=tuning.clik_gain,
-            solver=tuning.solver,
-            solver_settings=dict(tuning.solver_settings),
-            task_penalty=tuning.task_penalty,
-            start_tolerance=tuning.start_tolerance,
-            **options,
-        )
+        return cls(**{name: getattr(tuning, name) for name in _SHARED}, **options)
+
+
+# Every field of Tuning is a LocalQPConfig field of the same name and meaning.
+_SHARED = tuple(f.name for f in fields(Tuning))
 
 
 def one_step_bounds(

@@ -16,11 +16,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
 from numpy.typing import ArrayLike
 
 from ..costs.base import Cost
-from ..costs.terms import InputEffort, JointRangeAvailability
+from ..costs.terms import InputEffort, JointRangeAvailability, weight_matrix
 from ..exceptions import InvalidInputError
 from ..validation import FloatArray, as_float_array, as_positive_float
 
@@ -76,18 +75,7 @@ class Tuning:
 
     def weight_matrix(self, n: int) -> FloatArray:
         """W as an ``(n, n)`` matrix."""
-        if self.range_weight is None:
-            return np.eye(n)
-        W = as_float_array("range_weight", self.range_weight)
-        if W.ndim == 0:
-            return float(W) * np.eye(n)
-        if W.shape == (n,):
-            return np.diag(W)
-        if W.shape == (n, n):
-            return W
-        raise InvalidInputError(
-            f"range_weight must be a scalar or have shape ({n},) or ({n}, {n}), got {W.shape}"
-        )
+        return weight_matrix(self.range_weight, n, "range_weight")
 
     def reference(self, mid_range: FloatArray) -> FloatArray:
         """q̄: ``range_reference``, or ``mid_range`` when it is None."""

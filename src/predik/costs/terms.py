@@ -21,18 +21,24 @@ from ..validation import FloatArray, as_float_array, as_positive_float
 from .base import Cost, CostSum, QuadraticCost
 
 
-def _weight_matrix(weight: ArrayLike | None, n: int) -> FloatArray:
-    """W as an (n, n) matrix from None (identity), a scalar, a diagonal (n,) or (n, n)."""
+def weight_matrix(weight: ArrayLike | None, n: int, name: str = "W") -> FloatArray:
+    """W as an (n, n) matrix from None (identity), a scalar, a diagonal (n,) or (n, n).
+
+    Raises:
+        InvalidInputError: Another shape, or a value that is not finite; named ``name``.
+    """
     if weight is None:
         return np.eye(n)
-    W = as_float_array("W", weight)
+    W = as_float_array(name, weight)
     if W.ndim == 0:
         return float(W) * np.eye(n)
     if W.shape == (n,):
         return np.diag(W)
     if W.shape == (n, n):
         return W
-    raise InvalidInputError(f"W must be a scalar or have shape ({n},) or ({n}, {n}), got {W.shape}")
+    raise InvalidInputError(
+        f"{name} must be a scalar or have shape ({n},) or ({n}, {n}), got {W.shape}"
+    )
 
 
 class StateTracking(Cost):
@@ -77,7 +83,7 @@ class StateTracking(Cost):
         reference = self._reference(model, bounds)
         if reference.shape != (n,):
             raise InvalidInputError(f"reference must have shape ({n},), got {reference.shape}")
-        W = _weight_matrix(self.W, n)
+        W = weight_matrix(self.W, n)
         # D = Δτ̄ ⊗ WᵀW, (n p, n p), applied by blocks without forming it.
         weights = model.grid.prediction_weights  # (p,)
         WtW = W.T @ W
@@ -117,7 +123,8 @@ class InputEffort(Cost):
     r"""λ Σ_i Δt̄_i ‖u_i‖², the control-effort term of (38) and (39).
 
     Args:
-        weight: λ > 0 (Table 1: 5·10⁻³).
+        weight: λ >= 0 (Table 1: 5·10⁻³); with λ = 0 another term must make the Hessian
+            positive definite.
     """
 
     def __init__(self, weight: float = 1.0) -> None:

@@ -21,7 +21,8 @@ def implied_instants(model: PredictionModel, derivative: int) -> np.ndarray:
     (k − d with the hold tail). Where that degree is at most 1, q^(d) is affine on the segment,
     so a bound that holds at the segment's first and last prediction instants holds at every
     instant between them: those rows are redundant (exactly, for hard rows). Example: Table 1,
-    k = 2: the 29 position rows per joint between 30T and 705T, where the joints coast.
+    k = 2: 28 position rows per joint are dropped, every instant after the control horizon (where
+    the joints coast) but the first and the last of the tail.
     """
     grid, k, d = model.grid, model.order, derivative
     taus, ends = grid.prediction_times, grid.control_ends
@@ -50,7 +51,8 @@ def state_bound_rows(
         bounds: Joint bounds.
         derivatives: Which d to bound, each in ``0..k-1``; default all.
         soft_beyond_control_horizon: Mark the rows at instants after ``b_c`` soft
-            (DESIGN.md §3: relaxed first when the hard problem is infeasible).
+            (relaxed first, in the same solve, when the hard problem is infeasible:
+            docs/design.md, "Soft rows beyond the control horizon").
     """
     k, n = model.order, model.n_joints
     if bounds.n_joints != n:
@@ -66,7 +68,7 @@ def state_bound_rows(
         lo, hi = bounds.of(d)
         # Drop the implied rows that are hard. Soft rows stay: their penalty sums over the
         # instants, and with the far rows of the tail reduced to one the plan anticipates less
-        # (measured: the paper's circle in 1 s, k = 2, then needs 45 SOFT_STATE cycles).
+        # (docs/design.md, "Soft rows beyond the control horizon").
         keep = ~(np.repeat(implied_instants(model, d), n) & ~soft)  # time-major rows, (n p,)
         M = np.hstack((model.L(d), np.zeros((n * taus.size, n))))  # (n p, n k + n)
         blocks.append(

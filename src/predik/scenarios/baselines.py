@@ -1,23 +1,26 @@
-"""Register the local baselines (local QPs (3)-(4), pseudo-inverse) as controller kinds.
+"""The local baselines (local QPs (3)-(4), pseudo-inverse), controller kinds of the scenarios.
 
 ``local-qp`` and ``pinv`` read the scenario's :class:`~predik.controllers.tuning.Tuning` (sample
 time, CLIK gain, λ, W, q̄, solver, tolerances), as the predictive controller does, so that a
 comparison changes only the resolution method.
 Extra settings come from ``scenario.options["local-qp"]`` and ``scenario.options["pinv"]``
 (keys of :class:`~predik.controllers.local.LocalQPConfig` and
-:class:`~predik.controllers.pinv.PseudoInverseConfig`).
+:class:`~predik.controllers.pinv.PseudoInverseConfig`). Both are entries of the table
+:data:`predik.scenarios.scenario._CONTROLLERS`.
 """
 
 from __future__ import annotations
 
 from dataclasses import fields, replace
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from ..controllers.base import Controller
 from ..controllers.local import LocalQPConfig, LocalQPController
 from ..controllers.pinv import PseudoInverseConfig, PseudoInverseController
 from ..exceptions import InvalidInputError, ScenarioError
-from .scenario import Scenario, register_controller
+
+if TYPE_CHECKING:  # predik.scenarios.scenario imports this module for its table
+    from .scenario import Scenario
 
 
 def _options(scenario: Scenario, kind: str, allowed: tuple[str, ...]) -> dict[str, Any]:
@@ -49,7 +52,3 @@ def make_pinv(scenario: Scenario, order: int | None) -> Controller:
     allowed = tuple(f.name for f in fields(PseudoInverseConfig))
     config = replace(config, **_options(scenario, "pinv", allowed))
     return PseudoInverseController(scenario.task, scenario.bounds, config)
-
-
-register_controller("local-qp", make_local_qp)
-register_controller("pinv", make_pinv)

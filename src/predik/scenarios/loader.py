@@ -2,9 +2,9 @@
 
 Sections: ``[robot]`` and ``[task]`` are required; ``[bounds]``, ``[initial]``,
 ``[controller]`` and ``[options]`` are optional, every key having a default. Unknown keys are
-an error that names the key. Robot and task types are open: a module can add one with
-:func:`register_robot_type` / :func:`register_task_type` (e.g. ``"urdf"`` with the [robots]
-extra).
+an error that names the key. The robot and task types are the tables :data:`_ROBOT_TYPES` and
+:data:`_TASK_TYPES` at the end of this module (``"urdf"`` and ``"pose"`` with the [robots]
+extra); users add their own with :func:`register_robot_type` / :func:`register_task_type`.
 """
 
 from __future__ import annotations
@@ -32,6 +32,7 @@ from ..tasks.timing import Quintic, TimingLaw, Trapezoidal
 from ..timegrid import TimeGrid
 from ..validation import as_float_array
 from .builtin import builtin_scenarios, get_builtin
+from .lazy import names, resolve
 from .scenario import Scenario
 
 if sys.version_info >= (3, 11):
@@ -43,20 +44,31 @@ Table = dict[str, Any]
 RobotBuilder = Callable[[Table], tuple[Robot, JointBounds | None]]
 TaskBuilder = Callable[[Table, Robot], Task]
 
-_ROBOT_TYPES: dict[str, RobotBuilder] = {}
-_TASK_TYPES: dict[str, TaskBuilder] = {}
+# Users' own types (register_*); predik's are the tables at the end of this module.
+_REGISTERED_ROBOT_TYPES: dict[str, RobotBuilder] = {}
+_REGISTERED_TASK_TYPES: dict[str, TaskBuilder] = {}
 
 _SECTIONS = ("name", "description", "robot", "task", "bounds", "initial", "controller", "options")
 
 
 def register_robot_type(name: str, builder: RobotBuilder) -> None:
-    """Add a ``[robot] type``: ``builder(table) -> (robot, default bounds or None)``."""
-    _ROBOT_TYPES[name] = builder
+    """Add a ``[robot] type``: ``builder(table) -> (robot, default bounds or None)``.
+
+    Args:
+        name: The value of ``type``; one of predik's (``"planar"``, ``"urdf"``) is replaced.
+        builder: Called with the ``[robot]`` table without its ``type`` key.
+    """
+    _REGISTERED_ROBOT_TYPES[name] = builder
 
 
 def register_task_type(name: str, builder: TaskBuilder) -> None:
-    """Add a ``[task] type``: ``builder(table, robot) -> task``."""
-    _TASK_TYPES[name] = builder
+    """Add a ``[task] type``: ``builder(table, robot) -> task``.
+
+    Args:
+        name: The value of ``type``; one of predik's (``"position"``, ``"pose"``) is replaced.
+        builder: Called with the ``[task]`` table without its ``type`` key, and the robot.
+    """
+    _REGISTERED_TASK_TYPES[name] = builder
 
 
 def check_keys(table: Mapping[str, Any], allowed: tuple[str, ...], where: str) -> None:
@@ -192,12 +204,12 @@ def _table(data: Mapping[str, Any], key: str, required: bool = False) -> Table:
 
 def _build_robot(table: Table) -> tuple[Robot, JointBounds | None]:
     kind = str(table.get("type", "planar"))
-    if kind not in _ROBOT_TYPES:
-        extra = " (install predik[robots] for 'urdf')" if kind == "urdf" else ""
-        raise ScenarioError(
-            f"unknown robot type {kind!r}; available: {', '.join(sorted(_ROBOT_TYPES))}{extra}"
-        )
-    return _ROBOT_TYPES[kind]({k: v for k, v in table.items() if k != "type"})
+    entry = _REGISTERED_ROBOT_TYPES.get(kind) or _ROBOT_TYPES.get(kind)
+    if entry is None:
+        available = sorted(names(_ROBOT_TYPES, _REGISTERED_ROBOT_TYPES))
+        raise ScenarioError(f"unknown robot type {kind!r}; available: {', '.join(available)}")
+    builder = resolve(entry, f"robot type {kind!r}")
+    return builder({k: v for k, v in table.items() if k != "type"})
 
 
 def _planar(table: Table) -> tuple[Robot, JointBounds | None]:
@@ -281,11 +293,12 @@ def path_keys(table: Table) -> tuple[str, ...]:
 
 def _build_task(table: Table, robot: Robot) -> Task:
     kind = str(table.get("type", "position"))
-    if kind not in _TASK_TYPES:
-        raise ScenarioError(
-            f"unknown task type {kind!r}; available: {', '.join(sorted(_TASK_TYPES))}"
-        )
-    return _TASK_TYPES[kind]({k: v for k, v in table.items() if k != "type"}, robot)
+    entry = _REGISTERED_TASK_TYPES.get(kind) or _TASK_TYPES.get(kind)
+    if entry is None:
+        available = sorted(names(_TASK_TYPES, _REGISTERED_TASK_TYPES))
+        raise ScenarioError(f"unknown task type {kind!r}; available: {', '.join(available)}")
+    builder = resolve(entry, f"task type {kind!r}")
+    return builder({k: v for k, v in table.items() if k != "type"}, robot)
 
 
 def _position_task(table: Table, robot: Robot) -> Task:
@@ -402,6 +415,7 @@ def _build_controller(table: Table, n: int) -> tuple[Tuning, PredictiveConfig]:
         range_weight=table.get("range_weight"),
         **{key: _PARSERS[key](table, key, where) for key in _SHARED if key in table},
     )
+    tuning.weight_matrix(n)  # W has the arm's shape
     options = {key: _PARSERS[key](table, key, where) for key in _PASSED_THROUGH if key in table}
     predictive = PredictiveConfig.from_tuning(
         tuning,
@@ -433,5 +447,13 @@ def _initial_configuration(
     raise InvalidInputError("[initial] q is required for this task type")
 
 
-register_robot_type("planar", _planar)
-register_task_type("position", _position_task)
+# name: builder, or "module:function" of the [robots] extra, imported on first use
+# (predik.scenarios.lazy).
+_ROBOT_TYPES: dict[str, RobotBuilder | str] = {
+    "planar": _planar,
+    "urdf": "predik.scenarios.robots:urdf_robot",
+}
+_TASK_TYPES: dict[str, TaskBuilder | str] = {
+    "position": _position_task,
+    "pose": "predik.scenarios.robots:pose_task",
+}

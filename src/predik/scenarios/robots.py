@@ -1,11 +1,14 @@
 """Robots described by URDF (needs the [robots] extra): built-ins, TOML types, the pink baseline.
 
-Imported by :mod:`predik.scenarios` only when Pinocchio is importable. It registers
+This module imports Pinocchio, so the tables that name its functions import it on first use:
 
-- the built-in scenarios ``panda-circle`` and ``ur5-line``;
-- the TOML robot type ``"urdf"`` and the task type ``"pose"``;
-- the controller kind ``"pink"`` (pink's differential IK at velocity level; building it raises a
-  clear error when pin-pink is not installed).
+- the built-in scenarios ``panda-circle`` and ``ur5-line``, in
+  :data:`predik.scenarios.builtin._BUILTINS`;
+- the TOML robot type ``"urdf"`` (:func:`urdf_robot`) and task type ``"pose"``
+  (:func:`pose_task`), in :data:`predik.scenarios.loader._ROBOT_TYPES` and ``_TASK_TYPES``;
+- the controller kind ``"pink"`` (:func:`make_pink`: pink's differential IK at velocity level;
+  building it raises a clear error when pin-pink is not installed), in
+  :data:`predik.scenarios.scenario._CONTROLLERS`.
 """
 
 from __future__ import annotations
@@ -33,16 +36,8 @@ from ..tasks.task import PositionTask, Task, check_initial_error
 from ..tasks.timing import Trapezoidal
 from ..timegrid import TimeGrid
 from ..validation import FloatArray, as_float_array
-from .builtin import register_scenario
-from .loader import (
-    build_path,
-    build_timing,
-    check_keys,
-    path_keys,
-    register_robot_type,
-    register_task_type,
-)
-from .scenario import Scenario, register_controller, register_peer_baseline
+from .loader import build_path, build_timing, check_keys, path_keys
+from .scenario import Scenario
 
 PANDA_CIRCLE_RADIUS = 0.15  # [m]
 PANDA_CIRCLE_DURATION = 4.0  # [s]
@@ -128,7 +123,7 @@ def robot_home(name: str) -> FloatArray:
 _URDF_KEYS = ("model", "urdf", "end_effector", "locked_joints", "acceleration", "jerk", "base_dir")
 
 
-def _urdf_robot(table: dict[str, Any]) -> tuple[Robot, JointBounds | None]:
+def urdf_robot(table: dict[str, Any]) -> tuple[Robot, JointBounds | None]:
     """``[robot] type = "urdf"``: ``model = "panda"`` or ``urdf = "path.urdf"``, and options."""
     where = "[robot] (type 'urdf')"
     check_keys(table, _URDF_KEYS, where)
@@ -179,7 +174,7 @@ def _rotation(table: dict[str, Any], matrix_key: str, rpy_key: str) -> FloatArra
     return None
 
 
-def _pose_task(table: dict[str, Any], robot: Robot) -> Task:
+def pose_task(table: dict[str, Any], robot: Robot) -> Task:
     """``[task] type = "pose"``: a 3-D path with a timing law and a fixed or slerped orientation.
 
     Keys: the path and timing keys of a position task, ``orientation`` (3×3) or ``rpy`` [rad]
@@ -223,7 +218,7 @@ class _PoseTaskWithStart(PoseTask):
 # --- the pink baseline --------------------------------------------------------------------
 
 
-def _pink(scenario: Scenario, order: int | None) -> Controller:
+def make_pink(scenario: Scenario, order: int | None) -> Controller:
     """The pink baseline, at velocity level (``order`` must be 1 or None)."""
     if order not in (None, 1):
         raise InvalidInputError(f"pink is a velocity-level method: order must be 1, got {order!r}")
@@ -237,19 +232,3 @@ def _pink(scenario: Scenario, order: int | None) -> Controller:
     return PinkController(
         scenario.robot, scenario.task, scenario.bounds, tuning.sample_time, posture=posture
     )
-
-
-register_robot_type("urdf", _urdf_robot)
-register_task_type("pose", _pose_task)
-register_controller("pink", _pink)
-register_peer_baseline("pink", 1, lambda scenario: isinstance(scenario.robot, PinocchioRobot))
-register_scenario(
-    "panda-circle",
-    "Franka Panda (7 joints): circle r = 0.15 m in a vertical plane, orientation fixed, k = 2",
-    panda_circle,
-)
-register_scenario(
-    "ur5-line",
-    "UR5 (6 joints): straight line of 0.36 m, position only (redundant by 3), k = 2",
-    ur5_line,
-)

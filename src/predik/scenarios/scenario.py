@@ -1,7 +1,13 @@
-"""A scenario: robot, bounds, task, initial state and controller tuning, in one object."""
+"""A scenario: robot, bounds, task, initial state and controller tuning, in one object.
+
+The controller kinds and the peer baselines of ``predik compare`` are the tables
+:data:`_CONTROLLERS` and :data:`_PEERS` at the end of this module; users add their own with
+:func:`register_controller` and :func:`register_peer_baseline`.
+"""
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -16,38 +22,52 @@ from ..limits.bounds import JointBounds
 from ..robots.base import Robot
 from ..tasks.task import Task
 from ..validation import FloatArray, as_float_array, as_order
+from .baselines import make_local_qp, make_pinv
+from .lazy import names, resolve
 
 ControllerFactory = Callable[["Scenario", "int | None"], Controller]
 """``factory(scenario, order)``; ``order`` None: the kind's default (the scenario's order for
 the predictive controller and the local QP, 1 for velocity-level methods)."""
-_CONTROLLERS: dict[str, ControllerFactory] = {}
-_PEERS: dict[str, tuple[int, Callable[[Scenario], bool]]] = {}
+Peer = tuple[int, Callable[["Scenario"], bool]]
+"""``(order k, applies(scenario))`` of a peer baseline."""
+
+# Users' own entries (register_*); predik's are the tables at the end of this module.
+_REGISTERED_CONTROLLERS: dict[str, ControllerFactory] = {}
+_REGISTERED_PEERS: dict[str, Peer] = {}
 
 
 def register_controller(name: str, factory: ControllerFactory) -> None:
-    """Make a controller kind available to :meth:`Scenario.make_controller` and the CLI."""
-    _CONTROLLERS[name] = factory
+    """Make a controller kind available to :meth:`Scenario.make_controller` and the CLI.
+
+    Args:
+        name: The kind's name; one of predik's (:func:`controller_kinds`) is replaced.
+        factory: ``factory(scenario, order) -> Controller``; ``order`` None asks for the kind's
+            default.
+    """
+    _REGISTERED_CONTROLLERS[name] = factory
 
 
 def register_peer_baseline(name: str, order: int, applies: Callable[[Scenario], bool]) -> None:
-    """Add a registered controller kind to ``predik compare`` for the scenarios it applies to.
+    """Add a controller kind to ``predik compare`` for the scenarios it applies to.
 
     Args:
-        name: A kind registered with :func:`register_controller` (e.g. ``"pink"``).
+        name: A controller kind (:func:`controller_kinds`, e.g. ``"pink"``, or one added with
+            :func:`register_controller`).
         order: The order k it runs at.
         applies: Predicate on the scenario (e.g. "the robot is a URDF robot").
     """
-    _PEERS[name] = (order, applies)
+    _REGISTERED_PEERS[name] = (order, applies)
 
 
 def peer_baselines(scenario: Scenario) -> tuple[tuple[str, int], ...]:
     """``(kind, order)`` of the peer baselines that apply to ``scenario``."""
-    return tuple((name, order) for name, (order, applies) in _PEERS.items() if applies(scenario))
+    peers = {**_PEERS, **_REGISTERED_PEERS}
+    return tuple((name, order) for name, (order, applies) in peers.items() if applies(scenario))
 
 
 def controller_kinds() -> tuple[str, ...]:
-    """Names accepted by :meth:`Scenario.make_controller`."""
-    return tuple(_CONTROLLERS)
+    """Names accepted by :meth:`Scenario.make_controller` (``pink`` with the [robots] extra)."""
+    return names(_CONTROLLERS, _REGISTERED_CONTROLLERS)
 
 
 @dataclass
@@ -127,17 +147,45 @@ class Scenario:
             kind: A registered kind (:func:`controller_kinds`).
             order: k; ``None``: the kind's default (the scenario's order for ``predictive``
                 and ``local-qp``, 1 for the velocity-level ``pinv`` and ``pink``).
+
+        Raises:
+            InvalidInputError: If there is no such kind.
+            ScenarioError: If the kind needs Pinocchio (``pink``) and it is not installed; the
+                message names the extra.
         """
-        if kind not in _CONTROLLERS:
+        entry = _REGISTERED_CONTROLLERS.get(kind) or _CONTROLLERS.get(kind)
+        if entry is None:
             raise InvalidInputError(
                 f"unknown controller {kind!r}; available: {', '.join(controller_kinds())}"
             )
-        return _CONTROLLERS[kind](self, None if order is None else as_order(order))
+        factory = resolve(entry, f"controller {kind!r}")
+        return factory(self, None if order is None else as_order(order))
 
 
-def _predictive(scenario: Scenario, order: int | None) -> Controller:
+def make_predictive(scenario: Scenario, order: int | None) -> Controller:
+    """The predictive controller of the scenario, at ``order`` (default: the scenario's)."""
     config = replace(scenario.predictive, order=scenario.order if order is None else order)
     return PredictiveController(scenario.task, scenario.bounds, config)
 
 
-register_controller("predictive", _predictive)
+def _has_urdf_robot(scenario: Scenario) -> bool:
+    """Whether the scenario's robot is a :class:`~predik.robots.pinocchio.PinocchioRobot`."""
+    # A PinocchioRobot exists only once its module is imported: no need to import Pinocchio here.
+    module = sys.modules.get("predik.robots.pinocchio")
+    return module is not None and isinstance(scenario.robot, module.PinocchioRobot)
+
+
+# name: factory(scenario, order), or "module:function" of the [robots] extra, imported on first
+# use (predik.scenarios.lazy); controller_kinds() lists the latter when Pinocchio is installed.
+_CONTROLLERS: dict[str, ControllerFactory | str] = {
+    "predictive": make_predictive,
+    "local-qp": make_local_qp,
+    "pinv": make_pinv,
+    "pink": "predik.scenarios.robots:make_pink",
+}
+
+# name: (order k, applies(scenario)): the controller kinds ``predik compare`` runs after its
+# DEFAULT_RUNS (predik.comparison), on the scenarios they apply to.
+_PEERS: dict[str, Peer] = {
+    "pink": (1, _has_urdf_robot),
+}

@@ -1,8 +1,9 @@
 """Tasks: what the controllers need from a Cartesian objective, batched over configurations.
 
 A task has m rows. It gives the task Jacobian J(q) of (2), the error between the reference and
-the current configuration (for the CLIK feedback of DESIGN.md §3), the feed-forward velocity
-ẋ_d(t) of (32)–(33), the acceleration ẍ_d(t) and the bias J̇q̇ of (4).
+the current configuration (for the CLIK feedback of docs/design.md, "Task-space feedback
+(CLIK)"), the feed-forward velocity ẋ_d(t) of (32)–(33), the acceleration ẍ_d(t) and the bias
+J̇q̇ of (4).
 """
 
 from __future__ import annotations
