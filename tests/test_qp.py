@@ -266,3 +266,45 @@ def test_a_small_miss_of_one_equality_among_many_is_reported(demand: float) -> N
     problem.A[5] = 0.0
     problem.lower[5] = problem.upper[5] = demand
     assert solver.solve(problem).status == "infeasible"
+
+
+@pytest.mark.parametrize("path", ["stateless", "workspace-updated"])
+def test_daqp_solution_carries_the_kkt_multipliers_and_the_equality_residual(path: str) -> None:
+    """Stationarity H x + g + [I; A]ᵀ λ = 0 and complementarity (λ ≠ 0 only on active rows)
+    from the multipliers DAQP returns, in x (DAQP solves the LDP form in v = R x); the residual
+    is ‖A_eq x − b_eq‖ computed here. Also after an explicit update of the changed rows."""
+    from predik.qp import DaqpSolver, QuadraticProgram
+
+    rng = np.random.default_rng(1)
+    nv = 5
+    B = rng.standard_normal((nv, nv))
+    H = B @ B.T + np.eye(nv)
+    G = rng.standard_normal((3, nv))
+
+    def qp(seed: int) -> QuadraticProgram:
+        local = np.random.default_rng(seed)
+        return QuadraticProgram.from_matrices(
+            H, 5.0 * local.standard_normal(nv), local.standard_normal((1, nv)), [0.2], G,
+            -0.1 * np.ones(3), 0.1 * np.ones(3), -0.3 * np.ones(nv), 0.3 * np.ones(nv),
+        )  # fmt: skip
+
+    problem = qp(2)
+    if path == "stateless":
+        solution = DaqpSolver().solve(problem)
+    else:
+        workspace = DaqpSolver().workspace()
+        assert workspace.solve(qp(3)).found
+        solution = workspace.solve(problem, changed_rows=problem.n_eq)
+    x, lam = solution.x, solution.multipliers
+    assert x is not None
+    assert lam is not None
+    rows = np.vstack((np.eye(nv), problem.A))
+    np.testing.assert_allclose(H @ x + problem.g + rows.T @ lam, 0.0, atol=1e-9)
+    values = rows @ x
+    lower = np.concatenate((problem.lb, problem.lower))
+    upper = np.concatenate((problem.ub, problem.upper))
+    active = (np.abs(values - lower) < 1e-9) | (np.abs(values - upper) < 1e-9)
+    assert (np.abs(lam[~active]) < 1e-12).all()
+    assert np.abs(lam[active]).max() > 0.1  # some bound binds in this problem
+    expected = float(np.linalg.norm(problem.A_eq @ x - problem.b_eq))
+    assert solution.residual == pytest.approx(expected, abs=1e-15)

@@ -11,7 +11,6 @@ first access, so that ``import predik`` needs no Pinocchio and does not load it.
 
 from __future__ import annotations
 
-from importlib.util import find_spec
 from typing import TYPE_CHECKING
 
 from .controllers import (
@@ -35,7 +34,7 @@ from .exceptions import (
     SolverError,
     WorkspaceError,
 )
-from .extras import lazy_module
+from .extras import lazy_module, robots_installed
 from .limits import JointBounds
 from .model import PredictionModel
 from .qp import QuadraticProgram, solve_qp
@@ -119,7 +118,7 @@ __all__ = [
     "solve_qp",
 ]
 
-if find_spec("pinocchio") is not None:  # so that ``from predik import *`` works without it
+if robots_installed():  # so that ``from predik import *`` works without it
     __all__ += list(_LAZY)
 
 

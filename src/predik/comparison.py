@@ -30,7 +30,6 @@ from .scenarios.loader import load_scenario
 from .scenarios.scenario import Scenario, peer_baselines
 from .simulation.loop import RunResult, simulate
 from .simulation.metrics import METRICS_SCHEMA, RunMetrics, render_metrics
-from .simulation.metrics import saturated_cycles as _saturated_cycles
 
 RunSpec = tuple[str, int]
 """``(controller kind, order k)``."""
@@ -106,14 +105,6 @@ class Comparison:
     def metrics(self) -> list[RunMetrics]:
         """One metrics object per run."""
         return [run.result.metrics for run in self.runs]
-
-
-def saturated_cycles(result: RunResult, scenario: Scenario, tolerance: float = 1e-9) -> int:
-    """Cycles in which some joint's command u = q^(k) lies at its bound (within tolerance).
-
-    Every run's metrics carry it as ``saturated_cycles`` (at the default tolerance).
-    """
-    return _saturated_cycles(result.log, scenario.bounds, tolerance)
 
 
 def run_comparison(

@@ -8,7 +8,42 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from importlib import import_module
+from importlib.util import find_spec
 from typing import Any
+
+
+def robots_installed() -> bool:
+    """Whether Pinocchio, the ``[robots]`` extra, is installed (looked for, not imported)."""
+    return find_spec("pinocchio") is not None
+
+
+def import_from(
+    module: str,
+    attribute: str,
+    what: str,
+    package: str | None = None,
+    error: type[Exception] = ImportError,
+) -> Any:
+    """``getattr(import_module(module, package), attribute)``, naming the extra if it is missing.
+
+    Args:
+        module: The module (relative to ``package`` if it starts with a dot).
+        attribute: The name to take from it.
+        what: The thing in words, for the message (``"PinkController"``, ``"controller 'pink'"``).
+        package: The package of a relative ``module``.
+        error: The exception raised when Pinocchio is missing.
+
+    Raises:
+        error: ``{what} needs Pinocchio, the [robots] extra: pip install "predik[robots]"``.
+    """
+    try:
+        return getattr(import_module(module, package), attribute)
+    except ModuleNotFoundError as missing:
+        if missing.name != "pinocchio":
+            raise
+        raise error(
+            f'{what} needs Pinocchio, the [robots] extra: pip install "predik[robots]"'
+        ) from missing
 
 
 def lazy_attribute(package: str, table: dict[str, str], name: str) -> Any:
@@ -20,14 +55,7 @@ def lazy_attribute(package: str, table: dict[str, str], name: str) -> Any:
     """
     if name not in table:
         raise AttributeError(f"module {package!r} has no attribute {name!r}")
-    try:
-        return getattr(import_module(table[name], package), name)
-    except ModuleNotFoundError as error:
-        if error.name != "pinocchio":
-            raise
-        raise ImportError(
-            f'{name} needs Pinocchio, the [robots] extra: pip install "predik[robots]"'
-        ) from error
+    return import_from(table[name], name, name, package)
 
 
 def lazy_module(

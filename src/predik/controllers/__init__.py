@@ -6,11 +6,10 @@
 
 from __future__ import annotations
 
-from importlib.util import find_spec
 from typing import TYPE_CHECKING
 
 from ..cycle.ladder import Level
-from ..extras import lazy_module
+from ..extras import lazy_module, robots_installed
 from .base import Controller, StepResult, braking_command
 from .local import LocalQPConfig, LocalQPController
 from .pinv import PseudoInverseConfig, PseudoInverseController
@@ -37,7 +36,7 @@ __all__ = [
     "braking_command",
 ]
 
-if find_spec("pinocchio") is not None:  # so that ``import *`` works without the extra
+if robots_installed():  # so that ``import *`` works without the extra
     __all__ += list(_LAZY)
 
 

@@ -201,8 +201,8 @@ class LocalQPController(Controller):
         self._powers = np.array([T**d / float(np.prod(np.arange(1, d + 1))) for d in range(k)])
         self._beta = T**k / (1.0 if k == 1 else 2.0)
         tuning = self.config.tuning
-        WtW = tuning.weight_matrix(n).T @ tuning.weight_matrix(n)
-        self._WtW = WtW
+        W = tuning.weight_matrix(n)
+        self._WtW = WtW = W.T @ W
         # ‖W(a + β u − q̄)‖² + λ‖u‖²: H = 2(β² WᵀW + λ I), g = 2β WᵀW (a − q̄).
         self._H = 2.0 * (self._beta**2 * WtW + self.config.input_weight * np.eye(n))
         self._H.setflags(write=False)

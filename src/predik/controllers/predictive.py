@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike
 from ..costs.base import Cost
 from ..costs.terms import paper_cost
 from ..cycle.builder import CycleQPBuilder, CycleRunner, PlainCycle
-from ..cycle.ladder import CycleSolution, FallbackLadder, ScalingWeights, fallback_ladder
+from ..cycle.ladder import FallbackLadder, ScalingWeights, fallback_ladder
 from ..cycle.terms import ConstantRows, Cycle, CycleRows, InputRateBounds, StateBounds, TaskRows
 from ..cycle.workspace import CycleWorkspace
 from ..exceptions import InvalidInputError, PredikError
@@ -203,7 +203,6 @@ class PredictiveController(Controller):
         )
         self._delay = 0.0  # [s] lost by task scaling: the task clock is σ = t - delay
         self._scaling = 1.0  # last applied progress rate s_1
-        self._state: FloatArray = np.zeros((bounds.n_joints, self.order))  # last measured ξ0
         self._started = False
 
     def __repr__(self) -> str:
@@ -234,7 +233,6 @@ class PredictiveController(Controller):
         check_initial_error(self.task, state[:, 0], self.config.start_tolerance, t0)
         self.runner.reset(state[:, 0])
         self.ladder.reset()
-        self._state = state
         self._remember(state)
         self._delay = 0.0
         self._scaling = 1.0
@@ -259,12 +257,9 @@ class PredictiveController(Controller):
         state = self._measured_state(xi)
         if state is None:
             raise InvalidInputError(f"state contains NaN or inf: {np.asarray(xi).tolist()}")
+        # The builder reads the runner's arrays and allocates every array of the QP it returns.
         cycle = Cycle(
-            state,
-            self.runner.previous.copy(),
-            self.runner.linearization.copy(),
-            t - self._delay,
-            self._scaling,
+            state, self.runner.previous, self.runner.linearization, t - self._delay, self._scaling
         )
         return self.builder.build(cycle).problem
 
@@ -279,7 +274,6 @@ class PredictiveController(Controller):
         if state is None:
             return self._fault("state measurement contains NaN or inf", start)
         self._remember(state)  # a failure this cycle brakes from the measurement
-        self._state = state
         runner, sigma = self.runner, t - self._delay  # the task clock
         iterations, solve_time, solves, scaling = 0, 0.0, 0, 1.0
         for sweep in range(1 + self.config.relinearize):
@@ -289,7 +283,10 @@ class PredictiveController(Controller):
                     "kinematics returned NaN or inf", start, solve_time, iterations, solves
                 )
             try:
-                solution, level, count = self._solve(built.problem, built.feedforward)
+                # The nominal QP (bounds after the control horizon soft), then the ladder.
+                solution, level, count = self.ladder.solve(
+                    built.problem, runner.solve(), built.feedforward
+                )
             except (PredikError, ArithmeticError, RuntimeError, ValueError) as error:
                 return self._fault(
                     f"QP solver raised {error!r}", start, solve_time, iterations, solves + 1
@@ -335,10 +332,6 @@ class PredictiveController(Controller):
             time_scaling=rate,
         )
 
-    def _solve(self, problem: QuadraticProgram, feedforward: FloatArray) -> CycleSolution:
-        """The nominal QP (bounds after the control horizon soft), then the fallback ladder."""
-        return self.ladder.solve(problem, self.runner.solve(), feedforward)
-
     def _fault(
         self,
         reason: str,
@@ -370,4 +363,4 @@ class PredictiveController(Controller):
 
     def predicted(self, derivative: int = 0) -> FloatArray:
         """Predicted q^(d) of the last accepted plan from the last state, shape ``(p, n)``."""
-        return self.model.predict(self._state.ravel(), self.runner.plan.ravel(), derivative)
+        return self.model.predict(self.runner.state.ravel(), self.runner.plan.ravel(), derivative)

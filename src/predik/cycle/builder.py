@@ -142,6 +142,10 @@ class CycleRunner(Protocol):
         """The last accepted u, ``(c, n)``."""
 
     @property
+    def state(self) -> FloatArray:
+        """ξ0 of the last :meth:`write`, ``(n, k)``."""
+
+    @property
     def problem(self) -> QuadraticProgram | None:
         """The QP of the last :meth:`write`."""
 
@@ -188,7 +192,7 @@ class PlainCycle:
         self.previous: FloatArray = np.zeros(n)
         self.plan: FloatArray = np.zeros((c, n))
         self.problem: QuadraticProgram | None = None
-        self._state: FloatArray = np.zeros((n, builder.model.order))
+        self.state: FloatArray = np.zeros((n, builder.model.order))
 
     def reset(self, q0: FloatArray) -> None:
         """Linearise the first cycle at q0; u_prev = 0."""
@@ -199,8 +203,8 @@ class PlainCycle:
 
     def write(self, state: FloatArray, sigma: float, rate: float) -> CycleQP | None:
         """Build the cycle's QP (:meth:`CycleQPBuilder.build`); None if it is not finite."""
-        self._state = state.copy()
-        cycle = Cycle(self._state, self.previous, self.linearization, sigma, rate)
+        self.state = state
+        cycle = Cycle(state, self.previous, self.linearization, sigma, rate)
         built = self.builder.build(cycle)
         self.problem = built.problem
         n_eq = built.problem.n_eq
@@ -223,11 +227,11 @@ class PlainCycle:
 
     def relinearize(self) -> None:
         """q̂ at b_i from the new plan."""
-        self.linearization = self.builder.predicted_positions(self._state, self.plan, self._ends)
+        self.linearization = self.builder.predicted_positions(self.state, self.plan, self._ends)
 
     def advance(self, command: FloatArray) -> None:
         """q̂ at T + b_i (the next cycle's control instants), u_prev = command."""
-        self.linearization = self.builder.predicted_positions(self._state, self.plan, self._next)
+        self.linearization = self.builder.predicted_positions(self.state, self.plan, self._next)
         self.previous = command.copy()
 
     def brake(self, command: FloatArray) -> None:

@@ -85,6 +85,7 @@ class CycleWorkspace:
             one).
         linearization: q̂ of the next cycle, ``(c, n)`` (a view: read, don't keep).
         previous: u_prev, ``(n,)`` (a view).
+        state: ξ0 of the last :meth:`write`, ``(n, k)`` (a view).
         plan: The last accepted u, ``(c, n)`` (a view).
         tables: The task's reference-sample tables.
     """
@@ -147,7 +148,7 @@ class CycleWorkspace:
         )
         # Cycle-varying state: z = [ξ0; u_prev], [q0; q̂] and [ξ0ᵀ; u], with views.
         self._z = np.zeros(model.n_state + n)
-        self._z_state = self._z[: n * k].reshape(n, k)
+        self.state = self._z[: n * k].reshape(n, k)
         self.previous = self._z[n * k :]
         self._configurations = np.zeros((c + 1, n))
         self.linearization = self._configurations[1:]
@@ -191,7 +192,7 @@ class CycleWorkspace:
 
     def write(self, state: FloatArray, sigma: float, rate: float) -> CycleQP | None:
         """Write the cycle's QP into :attr:`problem`; None if the task rows are not finite."""
-        self._z_state[:] = state
+        self.state[:] = state
         self._stacked[: self._k] = state.T
         self._configurations[0] = state[:, 0]
         np.matmul(self._affine, self._z, out=self._affine_out)  # [g; lower; upper] - constants
@@ -200,7 +201,7 @@ class CycleWorkspace:
         if feedforward is None:
             return None
         if self._cycle_blocks:
-            cycle = Cycle(self._z_state, self.previous, self.linearization, sigma, rate)
+            cycle = Cycle(self.state, self.previous, self.linearization, sigma, rate)
             model = self.builder.model
             for term, out in zip(self.builder.cycle_rows, self._cycle_blocks, strict=True):
                 term.write(cycle, model, out)

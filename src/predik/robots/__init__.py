@@ -6,10 +6,9 @@
 
 from __future__ import annotations
 
-from importlib.util import find_spec
 from typing import TYPE_CHECKING
 
-from ..extras import lazy_module
+from ..extras import lazy_module, robots_installed
 from .base import Robot
 from .initial import closest_configuration
 from .planar import PlanarArm
@@ -22,7 +21,7 @@ _LAZY = {"PinocchioRobot": ".pinocchio"}
 
 __all__ = ["PlanarArm", "Robot", "closest_configuration"]
 
-if find_spec("pinocchio") is not None:  # so that ``import *`` works without the extra
+if robots_installed():  # so that ``import *`` works without the extra
     __all__ += list(_LAZY)
 
 

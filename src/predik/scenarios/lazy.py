@@ -12,11 +12,10 @@ when it is first used.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from importlib import import_module
-from importlib.util import find_spec
 from typing import TypeVar
 
 from ..exceptions import ScenarioError
+from ..extras import import_from, robots_installed
 
 T = TypeVar("T")
 
@@ -26,7 +25,7 @@ def installed(entry: object) -> bool:
 
     Pinocchio is looked for without being imported.
     """
-    return not isinstance(entry, str) or find_spec("pinocchio") is not None
+    return not isinstance(entry, str) or robots_installed()
 
 
 def names(table: Mapping[str, object], registered: Mapping[str, object]) -> tuple[str, ...]:
@@ -53,12 +52,5 @@ def resolve(entry: T | str, what: str) -> T:
     if not isinstance(entry, str):
         return entry
     module, function = entry.split(":")
-    try:
-        found: T = getattr(import_module(module), function)
-    except ModuleNotFoundError as error:
-        if error.name != "pinocchio":
-            raise
-        raise ScenarioError(
-            f'{what} needs Pinocchio, the [robots] extra: pip install "predik[robots]"'
-        ) from error
+    found: T = import_from(module, function, what, error=ScenarioError)
     return found

@@ -23,7 +23,7 @@ from typing import Annotated, Any, TypedDict, get_args, get_origin, get_type_hin
 
 import numpy as np
 
-from ..controllers import Level
+from ..cycle.ladder import Level
 from ..limits.bounds import DERIVATIVE_NAMES, JointBounds
 from ..tasks.task import Task
 from ..validation import FloatArray
@@ -53,7 +53,7 @@ class Keys:
 
 
 LEVEL_NAMES: tuple[str, ...] = tuple(level.name.lower() for level in Level)
-"""The keys of ``levels``: each :class:`~predik.controllers.Level`, lower-case."""
+"""The keys of ``levels``: each :class:`~predik.cycle.ladder.Level`, lower-case."""
 
 
 class Violation(TypedDict):
