@@ -23,7 +23,7 @@ from ..tasks.task import Task
 from ..validation import FloatArray, as_float_array
 
 
-@dataclass
+@dataclass(kw_only=True)
 class StepResult:
     """The outcome of one control cycle.
 
