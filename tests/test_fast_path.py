@@ -456,7 +456,9 @@ def test_sample_table_values_are_read_only() -> None:
     velocity += 1.0  # a copy: the caller's own
 
 
-@pytest.mark.parametrize(("t", "message"), [(float("nan"), "NaN"), (float("inf"), "finite")])
+@pytest.mark.parametrize(
+    ("t", "message"), [(float("nan"), "finite, got nan"), (float("inf"), "finite")]
+)
 def test_a_clock_that_is_not_finite_is_an_input_error(t: float, message: str) -> None:
     from predik.exceptions import InvalidInputError
 

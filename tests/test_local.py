@@ -6,11 +6,20 @@ import numpy as np
 import pytest
 
 from predik.controllers.base import Level
-from predik.controllers.local import LocalQPConfig, LocalQPController, one_step_bounds
+from predik.controllers.local import (
+    LocalQPConfig,
+    LocalQPController,
+    attraction_gains,
+    one_step_bounds,
+)
 from predik.exceptions import InvalidInputError
 from predik.limits.bounds import JointBounds
 from predik.scenarios import get_builtin
 from predik.simulation import IntegratorPlant, simulate
+from predik.tasks.paths import Path
+from predik.tasks.reference import CartesianReference
+from predik.tasks.task import PositionTask
+from predik.tasks.timing import Trapezoidal
 
 T = 1e-3
 
@@ -66,24 +75,100 @@ def test_unbounded_joint_gives_infinite_rows():
 
 
 def test_one_cycle_matches_closed_form(scenario):
-    """Inactive bounds: min ‖a + βu − q̄‖² + λ‖u‖² s.t. Ju = r has a KKT closed form."""
+    """Inactive bounds: min ‖u − u_0‖² s.t. Ju = r is u_0 + J⁺(r − J u_0) (least norm)."""
+    xi = {1: scenario.initial_state(1), 2: scenario.initial_state(2)}
+    xi[2][1::2] = [0.3, -0.2, 0.1, 0.4]  # a moving arm, so that the damping term acts
     for order in (1, 2):
         controller = scenario.make_controller("local-qp", order)
-        xi0 = scenario.initial_state(order)
-        controller.reset(xi0)
-        state = xi0.reshape(4, order)
-        step = controller.step(xi0, 0.0)
+        controller.reset(scenario.initial_state(order))
+        state = xi[order].reshape(4, order)
+        step = controller.step(xi[order], 0.0)
         J, r = controller.task_row(state, 0.0)
-        lam = 5e-3
-        beta = T**order / (1 if order == 1 else 2)
-        a = state[:, 0] + (T * state[:, 1] if order == 2 else 0.0)
-        H = 2 * (beta**2 + lam) * np.eye(4)
-        g = 2 * beta * (a - scenario.bounds.mid_range)
-        kkt = np.block([[H, J.T], [J, np.zeros((2, 2))]])
-        expected = np.linalg.solve(kkt, np.concatenate((-g, r)))[:4]
+        # The attraction of the module docstring with W = I, λ = 5e-3, q̄ mid-range.
+        K_p = 1.0 / np.sqrt(5e-3)
+        u_0 = -K_p * (state[:, 0] - scenario.bounds.mid_range)
+        if order == 2:
+            u_0 -= np.sqrt(2.0 * K_p) * state[:, 1]
+        expected = u_0 + np.linalg.pinv(J) @ (r - J @ u_0)
         assert step.level == Level.NOMINAL
         np.testing.assert_allclose(step.command, expected, rtol=1e-7, atol=1e-9)
         np.testing.assert_allclose(J @ step.command, r, atol=1e-8)
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_attraction_gains_are_the_lqr_of_the_predictive_objective(order):
+    """K = [K_p, K_d] solves the Riccati equation of ∫‖W(q − q̄)‖² + λ‖q^(k)‖² dt (scipy)."""
+    from scipy.linalg import solve_continuous_are
+
+    rng = np.random.default_rng(order)
+    n, lam = 3, 5e-3
+    W = rng.normal(size=(n, n))
+    K_p, K_d = attraction_gains(W, lam, order)
+    A = np.zeros((n * order, n * order))
+    A[: n * (order - 1), n:] = np.eye(n * (order - 1))  # states (q, q̇, …), u = q^(k)
+    B = np.zeros((n * order, n))
+    B[-n:] = np.eye(n)
+    Q = np.zeros((n * order, n * order))
+    Q[:n, :n] = W.T @ W
+    P = solve_continuous_are(A, B, Q, lam * np.eye(n))
+    K = B.T @ P / lam
+    np.testing.assert_allclose(K[:, :n], K_p, rtol=1e-7, atol=1e-9)
+    if order == 2:
+        np.testing.assert_allclose(K[:, n:], K_d, rtol=1e-7, atol=1e-9)
+    else:
+        assert not K_d.any()
+
+
+class _Point(Path):
+    """A path that stays at one point: the task holds the end effector still."""
+
+    def __init__(self, point: np.ndarray) -> None:
+        self.point = point
+
+    @property
+    def dim(self) -> int:
+        return self.point.size
+
+    @property
+    def length(self) -> float:
+        return 0.0
+
+    def evaluate(self, s):
+        shape = (*np.shape(s), self.point.size)
+        return np.broadcast_to(self.point, shape).copy(), np.zeros(shape), np.zeros(shape)
+
+    def point_and_tangent(self, s):
+        return self.evaluate(s)[:2]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("order", [1, 2])
+def test_null_space_attraction_as_fast_as_the_predictive_controllers(scenario, order):
+    """The same objective at a comparable strength: from a posture away from q̄ with the end
+    effector held still, ‖q − q̄‖² falls to 1/e of its excess as fast under both controllers
+    (measured 48 / 51 ms at k = 1, 0.33 / 0.36 s at k = 2)."""
+    from dataclasses import replace
+
+    from scipy.optimize import least_squares
+
+    target = np.array([1.0, 2.0])
+    task = PositionTask(scenario.robot, CartesianReference(_Point(target), Trapezoidal(1.5, 0.5)))
+    # A start that reaches the target with joint 2 half a radian away from the default start.
+    offset = scenario.q0[1] + 0.5
+    q0 = least_squares(
+        lambda q: np.append(1e3 * (scenario.robot.position(q) - target), q[1] - offset),
+        scenario.q0,
+        xtol=1e-15,
+        ftol=1e-15,
+    ).x
+    held = replace(scenario, task=task, q0=q0)
+    decay = {}
+    for kind in ("predictive", "local-qp"):
+        result = simulate(held.make_controller(kind, order), held.initial_state(order), 1.5)
+        excess = np.sum((result.log.positions - scenario.bounds.mid_range) ** 2, axis=1)
+        excess -= excess[-1]
+        decay[kind] = result.log.time[np.argmax(excess < excess[0] / np.e)]
+    assert decay["local-qp"] == pytest.approx(decay["predictive"], rel=0.2)
 
 
 def test_clik_gains_of_the_acceleration_level(scenario):
@@ -144,7 +229,7 @@ def test_velocity_level_closed_loop(scenario):
     controller = scenario.make_controller("local-qp", 1)
     result = simulate(controller, scenario.initial_state(1))
     m = result.metrics
-    assert m["task_error_max"] < 5e-5  # measured 4.1e-5 m
+    assert m["task_error_max"] < 5e-5  # measured 4.4e-5 m
     assert m["violation"]["position"] <= 1e-12
     assert m["violation"]["velocity"] == 0.0
     assert m["fallback_cycles"] == 0
@@ -163,11 +248,11 @@ def test_acceleration_level_closed_loop(scenario):
     controller = scenario.make_controller("local-qp", 2)
     result = simulate(controller, scenario.initial_state(2))
     m, log = result.metrics, result.log
-    assert m["task_error_max"] < 2e-5  # measured 1.5e-5 m
+    assert m["task_error_max"] < 2e-5  # measured 1.4e-5 m
     assert m["violation"]["velocity"] == 0.0
     assert m["violation"]["acceleration"] == 0.0
-    assert m["violation"]["position"] < 2e-3  # measured 1.36e-3 rad
-    assert 0 < m["levels"]["soft_state"] == m["fallback_cycles"] < 100  # measured 45
+    assert m["violation"]["position"] < 2e-3  # measured 1.03e-3 rad
+    assert 0 < m["levels"]["soft_state"] == m["fallback_cycles"] < 100  # measured 40
     q = log.positions
     lo, hi = scenario.bounds.of(0)
     outside = ((q < lo - 1e-9) | (q > hi + 1e-9)).any(axis=1)
@@ -190,3 +275,133 @@ def test_scenario_options_reach_the_controller(scenario):
     bad = replace(scenario, options={"local-qp": {"bogus": 1}})
     with pytest.raises(ScenarioError, match="unknown option 'bogus' for controller 'local-qp'"):
         bad.make_controller("local-qp", 1)
+
+
+# The in-place cycle (LocalQPWorkspace) against the plain build() ---------------------------
+
+QP_ARRAYS = ("H", "g", "A", "lower", "upper", "lb", "ub")
+
+
+def assert_same_qp(got, expected) -> None:
+    for name in QP_ARRAYS:
+        np.testing.assert_allclose(getattr(got, name), getattr(expected, name), rtol=1e-12, atol=0)
+    assert got.n_eq == expected.n_eq
+    np.testing.assert_array_equal(got.soft, expected.soft)
+
+
+def fast_and_plain(task, bounds, **options) -> tuple[LocalQPController, LocalQPController]:
+    """The same local QP written in place (the default) and built by build() every cycle."""
+    fast, plain = (
+        LocalQPController(task, bounds, LocalQPConfig(**options, workspace=workspace))
+        for workspace in (True, False)
+    )
+    assert fast.workspace is not None
+    assert plain.workspace is None
+    return fast, plain
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("order", "rate_limit"), [(1, False), (2, False), (1, True)])
+def test_the_workspace_runs_the_closed_loop_of_build(scenario, order, rate_limit):
+    """Whole runs of paper-planar4: the commands and levels of build() every cycle, to 1e-12
+    (measured: bit for bit), through the soft fallback cycles of k = 2 (where a reference one
+    rounding apart drifts 1e-8 away) and the FAULT cycles of the rate limit."""
+    fast, plain = fast_and_plain(scenario.task, scenario.bounds, order=order, rate_limit=rate_limit)
+    runs = [simulate(controller, scenario.initial_state(order)) for controller in (fast, plain)]
+    np.testing.assert_array_equal(runs[0].log.level, runs[1].log.level)
+    np.testing.assert_allclose(runs[0].log.command, runs[1].log.command, rtol=0, atol=1e-12)
+    assert fast.problem is fast.workspace.problem  # the last cycle was written in place
+    assert fast.workspace.problem is not plain.problem
+
+
+@pytest.mark.parametrize(("order", "rate_limit"), [(1, True), (2, False)])
+def test_the_workspace_writes_the_qp_of_build_every_cycle(scenario, order, rate_limit):
+    """Cycle by cycle the QP written in place is build()'s; a time off the sample grid
+    (every 7th cycle here) is built by build() instead, and the next cycle is written again."""
+    controller = LocalQPController(
+        scenario.task, scenario.bounds, LocalQPConfig(order=order, rate_limit=rate_limit)
+    )
+    xi = scenario.initial_state(order)
+    controller.reset(xi)
+    plant = IntegratorPlant(order, 4, T)
+    for i in range(300):
+        on_grid = i % 7 != 0
+        t = i * T if on_grid else (i + 0.25) * T
+        expected = controller.build(xi.reshape(4, order), t)  # before step() moves u_prev
+        result = controller.step(xi, t)
+        assert result.level == Level.NOMINAL
+        assert (controller.problem is controller.workspace.problem) == on_grid
+        assert_same_qp(controller.problem, expected)
+        xi = plant.advance(xi, result.command)
+
+
+def test_the_workspace_follows_a_replaced_reference(scenario):
+    """task.reference = other: the workspace's tables are made again (the old ones would
+    serve the old path)."""
+    import copy
+
+    from predik.tasks.paths import Circle
+
+    task = copy.copy(scenario.task)
+    controller = LocalQPController(task, scenario.bounds, LocalQPConfig(order=2))
+    xi = scenario.initial_state(2)
+    controller.reset(xi)
+    controller.step(xi, 0.0)
+    task.reference = CartesianReference(Circle([0.0, 2.0], 1.0, turns=-1.0), Trapezoidal(2.0, 0.4))
+    expected = controller.build(xi.reshape(4, 2), 0.5)
+    controller.step(xi, 0.5)
+    assert controller.problem is controller.workspace.problem
+    assert_same_qp(controller.problem, expected)
+
+
+@pytest.mark.parametrize(("order", "rate_limit"), [(1, True), (2, False)])
+def test_the_workspace_with_unbounded_joints(scenario, order, rate_limit):
+    """Joint 1 without position bounds, joint 2 without acceleration bounds: the 0·∞ braking
+    terms read as no limit (without a warning, which is an error here), as in build()."""
+    joints = np.arange(4)
+    (q_lo, q_hi), (a_lo, a_hi) = scenario.bounds.of(0), scenario.bounds.of(2)
+    bounds = JointBounds(
+        np.where(joints == 0, -np.inf, q_lo),
+        np.where(joints == 0, np.inf, q_hi),
+        *scenario.bounds.of(1),
+        np.where(joints == 1, -np.inf, a_lo),
+        np.where(joints == 1, np.inf, a_hi),
+        *scenario.bounds.of(3),
+    )
+    fast, plain = fast_and_plain(scenario.task, bounds, order=order, rate_limit=rate_limit)
+    xi = scenario.initial_state(order)
+    for controller in (fast, plain):
+        controller.reset(xi)
+    plant = IntegratorPlant(order, 4, T)
+    for i in range(200):
+        expected = plain.build(xi.reshape(4, order), i * T)
+        results = [controller.step(xi, i * T) for controller in (fast, plain)]
+        assert fast.problem is fast.workspace.problem
+        assert_same_qp(fast.problem, expected)
+        np.testing.assert_allclose(results[0].command, results[1].command, rtol=0, atol=1e-12)
+        xi = plant.advance(xi, results[1].command)
+    # Joint 2 on its upper limit, moving: ∞ · 0 in its braking term toward that limit.
+    state = xi.reshape(4, order).copy()
+    state[1, 0] = q_hi[1]
+    previous = np.zeros(4) if rate_limit else None
+    plain._previous = np.zeros(4)
+    assert fast.workspace.write(state, 0.2, previous)
+    assert_same_qp(fast.workspace.problem, plain.build(state, 0.2))
+
+
+def test_a_task_that_overrides_its_error_is_built_not_written(scenario):
+    """The fused per-cycle methods do not call error(): a subclass that overrides it alone
+    is evaluated through it, by build()."""
+
+    class Offset(PositionTask):
+        def error(self, q, t):
+            return super().error(q, t) + 1e-4
+
+    task = Offset(scenario.robot, scenario.task.reference)
+    fast, plain = fast_and_plain(task, scenario.bounds, order=2)
+    xi = scenario.initial_state(2)
+    for controller in (fast, plain):
+        controller.reset(xi)
+    results = [controller.step(xi, 0.0) for controller in (fast, plain)]
+    assert fast.problem is not fast.workspace.problem
+    np.testing.assert_array_equal(results[0].command, results[1].command)

@@ -13,12 +13,13 @@ from click.testing import CliRunner
 from rich.markup import escape
 
 from predik import get_builtin, simulate
-from predik.cli.common import metrics_table
+from predik.cli.common import metrics_tables
 from predik.cli.main import main
 from predik.comparison import COMPARISON_SCHEMA, metrics_markdown
 from predik.controllers.base import Level
 from predik.simulation.metrics import (
     METRICS_SCHEMA,
+    TABLE_CAPTION,
     TABLE_COLUMNS,
     RunMetrics,
     metrics_schema,
@@ -138,14 +139,14 @@ def test_schema_rejects_a_missing_an_undeclared_and_a_mistyped_key(run_and_compa
     run, _ = run_and_compare
     broken = json.loads(json.dumps(run))
     del broken["peak"]["jerk"]
-    broken["range_usage"] = 0.5
+    broken["joint_usage"] = 0.5
     broken["cycles"] = 1.5
     broken["levels"]["nominal"] = "many"
     assert sorted(violations(broken, METRICS_SCHEMA)) == [
         "$.cycles: expected integer, got float 1.5",
         "$.levels.nominal: expected integer, got str 'many'",
         "$.peak: missing 'jerk'",
-        "$: undeclared key 'range_usage'",
+        "$: undeclared key 'joint_usage'",
     ]
 
 
@@ -231,7 +232,8 @@ def sample_metrics() -> list[RunMetrics]:
 def test_one_renderer_gives_the_cli_table_and_the_markdown() -> None:
     metrics = sample_metrics()
     cells = render_metrics(metrics)
-    assert cells.headers == tuple(column.label for column in TABLE_COLUMNS)
+    shown = [c.label for c in TABLE_COLUMNS if not c.label.startswith("orientation")]
+    assert list(cells.headers) == shown  # a position task: no orientation column
     assert len(cells.rows) == 2
     assert all(len(row) == len(cells.headers) for row in cells.rows)
     # Markdown: the same headers and cells, "|" escaped.
@@ -243,11 +245,53 @@ def test_one_renderer_gives_the_cli_table_and_the_markdown() -> None:
     assert markdown[2].count(" | ") == len(cells.headers) - 1
     document = metrics_markdown(metrics, title="t")
     assert cells.to_markdown() in document
-    # The rich table: the same headers and cells.
-    table = metrics_table(metrics, title="t")
-    assert [column.header for column in table.columns] == [escape(h) for h in cells.headers]
-    for i, column in enumerate(table.columns):
-        assert list(column.cells) == [escape(row[i]) for row in cells.rows]
+    assert TABLE_CAPTION in document
+    # The rich tables: the same headers and cells, split over parts that start with the keys.
+    tables = metrics_tables(metrics, title="t", width=80)
+    assert len(tables) > 1
+    headers = [escape(h) for h in cells.headers]
+    seen = []
+    for table in tables:
+        assert [c.header for c in table.columns[:2]] == headers[:2]
+        for column in table.columns[2:]:
+            i = headers.index(column.header)
+            assert list(column.cells) == [escape(row[i]) for row in cells.rows]
+            seen.append(column.header)
+    assert seen == headers[2:]
+
+
+def test_tables_show_tiny_values_as_zero_and_the_levels_and_progress() -> None:
+    metrics = sample_metrics()[0]
+    tiny = {
+        **metrics,
+        "violation": {**metrics["violation"], "position": 2.2e-16},
+        "levels": {**metrics["levels"], "soft_tail": 718, "scaled": 3},
+        "task_progress": 0.62,
+        "time_scaling": {"min": 0.0, "final_delay_s": 0.31},
+    }
+    row = dict(zip(render_metrics([tiny]).headers, render_metrics([tiny]).rows[0], strict=True))
+    assert row["violation q [rad]"] == "0"
+    assert row["fallback cycles by level"] == "soft_tail 718, scaled 3"
+    assert row["task done"] == "62 %, 0.31 s late"
+    assert "below 1e-9 are shown as 0" in TABLE_CAPTION
+
+
+@pytest.mark.parametrize("width", [80, 100, 160])
+def test_cli_table_fits_the_terminal_without_cutting_a_value(width: int) -> None:
+    import io
+
+    from rich.cells import cell_len
+    from rich.console import Console
+
+    metrics = sample_metrics()
+    console = Console(width=width, file=io.StringIO())
+    for table in metrics_tables(metrics, "t", width):
+        console.print(table)
+    lines = console.file.getvalue().splitlines()
+    assert max(cell_len(line) for line in lines) <= width
+    assert not any("…" in line for line in lines)
+    for cell in render_metrics(metrics).rows[0]:
+        assert any(cell in line for line in lines), cell  # no value wrapped or cut
 
 
 def test_cli_run_prints_the_table_of_the_renderer(tmp_path: Path) -> None:
@@ -256,4 +300,5 @@ def test_cli_run_prints_the_table_of_the_renderer(tmp_path: Path) -> None:
     result = CliRunner().invoke(main, ["run", str(scenario), "--duration", "0.05"])
     assert result.exit_code == 0, result.output
     for column in TABLE_COLUMNS:
-        assert column.label.split(" ")[0] in result.output
+        if not column.label.startswith("orientation"):  # pose tasks only
+            assert column.label.split(" ")[0] in result.output

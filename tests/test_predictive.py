@@ -319,11 +319,11 @@ def test_step_before_reset() -> None:
 def test_initial_state_outside_bounds_names_the_joint() -> None:
     controller = PredictiveController(PositionTask(ARM, CIRCLE), paper_bounds())
     q = q_start()
-    q[2] = 2.0  # joint 2 bound: [-π/2, π/2]
+    q[2] = 2.0  # joint 3 bound: [-π/2, π/2]
     with pytest.raises(
         InvalidInputError,
         match=re.escape(
-            "initial position of joint 2 is 2.0 rad, outside its bounds "
+            "initial position of joint 3 is 2.0 rad, outside its bounds "
             "[-1.5707963267948966, 1.5707963267948966]"
         ),
     ):
@@ -332,7 +332,7 @@ def test_initial_state_outside_bounds_names_the_joint() -> None:
     with pytest.raises(
         InvalidInputError,
         match=re.escape(
-            "initial velocity of joint 3 is -5.0 rad/s, outside its bounds [-4.0, 4.0]"
+            "initial velocity of joint 4 is -5.0 rad/s, outside its bounds [-4.0, 4.0]"
         ),
     ):
         controller.reset(state.ravel())

@@ -201,13 +201,13 @@ def test_invalid_initial_states_raise_predik_errors(s: Scenario, offset: float, 
     # Outside the position bounds: InvalidInputError naming the joint.
     q_out = s.q_seed.copy()
     q_out[joint] = s.bounds.position_max[joint] + offset
-    with pytest.raises(InvalidInputError, match=f"initial position of joint {joint}"):
+    with pytest.raises(InvalidInputError, match=f"initial position of joint {joint + 1}"):
         simulate(c, state(q_out, s.order), SIMULATED)
     # A velocity beyond its bound (k = 2).
     if s.order == 2:
         xi = state(s.q_seed, 2)
         xi[2 * joint + 1] = s.bounds.velocity_max[joint] + offset
-        with pytest.raises(InvalidInputError, match=f"initial velocity of joint {joint}"):
+        with pytest.raises(InvalidInputError, match=f"initial velocity of joint {joint + 1}"):
             simulate(c, xi, SIMULATED)
     # The wrong shape.
     with pytest.raises(InvalidInputError, match="initial state"):

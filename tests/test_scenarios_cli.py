@@ -85,7 +85,7 @@ def test_missing_sections_and_files(tmp_path: Path) -> None:
 
 def test_inconsistent_values_are_reported(tmp_path: Path) -> None:
     bad_bounds = MINIMAL + "[bounds]\nposition_min = [1, 0, 0]\nposition_max = [0, 1, 1]\n"
-    with pytest.raises(ScenarioError, match=r"position_min\[0\] = 1.0 exceeds"):
+    with pytest.raises(ScenarioError, match=r"joint 1: position_min = 1.0 exceeds"):
         load_scenario(write(tmp_path, bad_bounds))
     far = MINIMAL.replace("end = [1.5, 1.0]", "end = [5.0, 1.0]")
     with pytest.raises(ScenarioError, match="leaves the workspace"):
@@ -180,19 +180,22 @@ def test_docs_show_the_example_file() -> None:
             r"\[bounds\] velocity must have shape \(3,\), got \(2,\)",
         ),
         ("[bounds]\nvelocity = true\n", r"\[bounds\] velocity must be a number or a list of 3"),
-        ('[controller]\nsample_time = "fast"\n', r"sample_time in \[controller\] must be a number"),
-        ("[controller]\norder = 2.9\n", r"order in \[controller\] must be an integer, got 2\.9"),
-        ("[controller]\norder = true\n", r"order in \[controller\] must be an integer, got True"),
-        ("[controller]\nrelinearize = true\n", r"relinearize in \[controller\] must be an integer"),
-        ("[controller]\nrate_limit = 1\n", r"rate_limit in \[controller\] must be true or false"),
-        ('[controller]\nsolver_settings = "x"\n', r"\[solver_settings\] must be a table"),
+        ('[controller]\nsample_time = "fast"\n', r"\[controller\] sample_time must be a number"),
+        ("[controller]\norder = 2.9\n", r"\[controller\] order must be an integer, got 2\.9"),
+        ("[controller]\norder = true\n", r"\[controller\] order must be an integer, got True"),
+        ("[controller]\nrelinearize = true\n", r"\[controller\] relinearize must be an integer"),
+        ("[controller]\nrate_limit = 1\n", r"\[controller\] rate_limit must be true or false"),
+        (
+            '[controller]\nsolver_settings = "x"\n',
+            r"\[controller\] solver_settings must be a table",
+        ),
         (
             '[controller]\ncost = "minimum-effort"\ninput_weight = 0.5\n',
-            r"input_weight in \[controller\] applies to cost = 'joint-range' only",
+            r"\[controller\] input_weight applies to cost = 'joint-range' only",
         ),
         (
             "[controller]\ngrid = { n_control = 2.5, factor = 2.0 }\n",
-            r"n_control in \[controller.grid\] must be an integer, got 2\.5",
+            r"\[controller.grid\] n_control must be an integer, got 2\.5",
         ),
         ("[initial]\nq = [0.1, 0.2]\n", r"\[initial\] q must have shape \(3,\), got \(2,\)"),
     ],
@@ -204,7 +207,7 @@ def test_values_of_the_wrong_type_are_named(tmp_path: Path, extra: str, message:
 
 def test_duration_of_the_wrong_type_is_named(tmp_path: Path) -> None:
     text = MINIMAL.replace("duration = 1.0", "duration = [1]")
-    with pytest.raises(ScenarioError, match=r"duration in \[task\] must be a number, got \[1\]"):
+    with pytest.raises(ScenarioError, match=r"\[task\] duration must be a number, got \[1\]"):
         load_scenario(write(tmp_path, text))
 
 

@@ -45,15 +45,13 @@ def test_every_factory_reads_the_scenario_tuning() -> None:
     assert predictive.config.clik_gain == local.config.clik_gain == pinv.config.clik_gain == 50.0
     assert predictive.sample_time == local.sample_time == pinv.sample_time == 2e-3
     assert predictive.config.task_penalty == local.config.task_penalty == 1e3
-    # The local QP's Hessian from its definition: 2 (T² WᵀW + λ I) for k = 1.
-    W = np.diag([1.0, 2.0, 3.0, 4.0])
+    # The local QP's attraction from W and λ: K_p = (WᵀW)^½ / √λ = W / √λ for a diagonal W.
     assert isinstance(local, LocalQPController)
-    problem = local.build(scenario.initial_state(1).reshape(4, 1), 0.0)
-    np.testing.assert_allclose(problem.H, 2.0 * ((2e-3) ** 2 * W.T @ W + 2e-2 * np.eye(4)))
+    np.testing.assert_allclose(local.range_gain, np.diag([1.0, 2.0, 3.0, 4.0]) / np.sqrt(2e-2))
 
 
 def test_range_weight_means_w_in_the_local_qp_as_in_41() -> None:
-    """W = 3 weighs ‖3 (q(t+T) − q̄)‖², i.e. 9 times the identity's (it was read as W²)."""
+    """W = 3 weighs ‖3 (q − q̄)‖², 9 times the identity's: K_p = 3 / √λ (it was read as W²)."""
     scenario = get_builtin("paper-planar4")
     xi = scenario.initial_state(1).reshape(4, 1)
     lam = 5e-3
@@ -63,13 +61,12 @@ def test_range_weight_means_w_in_the_local_qp_as_in_41() -> None:
         ).build(xi, 0.0)
         for w in (1.0, 3.0)
     ]
-    effort = 2.0 * lam * np.eye(4)
-    np.testing.assert_allclose(qps[1].H - effort, 9.0 * (qps[0].H - effort))
-    np.testing.assert_allclose(qps[1].g, 9.0 * qps[0].g)
+    np.testing.assert_allclose(qps[1].H, qps[0].H)
+    np.testing.assert_allclose(qps[1].g, 3.0 * qps[0].g)
 
 
 def test_the_local_qp_pursues_the_tuning_posture() -> None:
-    """q̄ of the tuning (here q0) is the local QP's target: g = 2 β WᵀW (q + T·0 − q̄) = 0 at q0."""
+    """q̄ of the tuning (here q0) is the local QP's target: g = 2 K_p (q − q̄) = 0 at q0."""
     scenario = get_builtin("paper-planar4")
     tuning = Tuning(range_reference=scenario.q0)
     local = LocalQPController(

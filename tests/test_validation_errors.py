@@ -113,7 +113,7 @@ def test_inf_not_allowed_where_finite_is_needed() -> None:
 def test_position_min_above_max() -> None:
     with pytest.raises(
         InvalidInputError,
-        match=exact("bounds.position_min[1] = 2.0 exceeds bounds.position_max[1] = 1.0"),
+        match=exact("joint 2: position_min = 2.0 exceeds position_max = 1.0"),
     ):
         JointBounds.symmetric([0.0, 2.0], [1.0, 1.0], velocity=1.0)
 
@@ -121,7 +121,7 @@ def test_position_min_above_max() -> None:
 def test_velocity_min_above_max() -> None:
     with pytest.raises(
         InvalidInputError,
-        match=exact("bounds.velocity_min[0] = 1.0 exceeds bounds.velocity_max[0] = -1.0"),
+        match=exact("joint 1: velocity_min = 1.0 exceeds velocity_max = -1.0"),
     ):
         JointBounds.symmetric([0.0], [1.0], velocity=-1.0)
 
@@ -130,7 +130,7 @@ def test_derivative_bounds_must_contain_zero() -> None:
     with pytest.raises(
         InvalidInputError,
         match=exact(
-            "bounds on acceleration must contain 0 (to allow rest), got joint 1: [1.0, 2.0]"
+            "bounds on acceleration must contain 0 (to allow rest), got joint 2: [1.0, 2.0]"
         ),
     ):
         JointBounds(
@@ -150,7 +150,7 @@ def test_initial_position_outside_bounds() -> None:
     with pytest.raises(
         InvalidInputError,
         match=exact(
-            "initial position of joint 0 is -0.5 rad, outside its bounds [0.0, 3.141592653589793]"
+            "initial position of joint 1 is -0.5 rad, outside its bounds [0.0, 3.141592653589793]"
         ),
     ):
         controller.reset(q)
@@ -160,10 +160,10 @@ def test_initial_velocity_outside_bounds() -> None:
     scenario = get_builtin("paper-planar4")
     controller = scenario.make_controller("predictive", order=2)
     xi0 = scenario.initial_state(2)
-    xi0[3] = 4.5  # joint 1's velocity
+    xi0[3] = 4.5  # joint 2's velocity
     with pytest.raises(
         InvalidInputError,
-        match=exact("initial velocity of joint 1 is 4.5 rad/s, outside its bounds [-4.0, 4.0]"),
+        match=exact("initial velocity of joint 2 is 4.5 rad/s, outside its bounds [-4.0, 4.0]"),
     ):
         controller.reset(xi0)
 
@@ -173,7 +173,7 @@ def test_check_state_directly() -> None:
     bounds.check_state([0.5, 0.0, 1.0, 1.0], order=2)  # on the velocity bound: accepted
     with pytest.raises(
         InvalidInputError,
-        match=exact("initial position of joint 1 is 1.5 rad, outside its bounds [0.0, 1.0]"),
+        match=exact("initial position of joint 2 is 1.5 rad, outside its bounds [0.0, 1.0]"),
     ):
         bounds.check_state([0.5, 0.0, 1.5, 0.0], order=2)
     with pytest.raises(
@@ -226,3 +226,44 @@ def test_a_cost_that_leaves_inputs_free_is_refused() -> None:
         PredictiveController(
             scenario.task, scenario.bounds, PredictiveConfig(cost=InputEffort(0.0))
         )
+
+
+# The cycle's time ------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("kind", ["predictive", "local-qp", "pinv"])
+@pytest.mark.parametrize("bad", ["0.1", None, True, [0.1], np.nan, np.inf])
+def test_a_time_that_is_not_a_finite_number_is_refused(kind: str, bad: object) -> None:
+    scenario = get_builtin("paper-planar4")
+    controller = scenario.make_controller(kind, 1)
+    xi0 = scenario.initial_state(1)
+    controller.reset(xi0)
+    with pytest.raises(InvalidInputError, match=r"t must be (a number of seconds|finite), got"):
+        controller.step(xi0, bad)  # type: ignore[arg-type]
+    with pytest.raises(InvalidInputError, match=r"t0 must be (a number of seconds|finite), got"):
+        controller.reset(xi0, bad)  # type: ignore[arg-type]
+
+
+@pytest.mark.parametrize("kind", ["predictive", "local-qp", "pinv"])
+def test_time_must_not_go_backwards_without_reset(kind: str) -> None:
+    scenario = get_builtin("paper-planar4")
+    controller = scenario.make_controller(kind, 1)
+    xi0 = scenario.initial_state(1)
+    controller.reset(xi0)
+    controller.step(xi0, 0.002)
+    controller.step(xi0, 0.002)  # the same instant again: a repeated cycle, accepted
+    with pytest.raises(InvalidInputError, match=r"t = 0.001 s is before the last cycle's"):
+        controller.step(xi0, 0.001)
+    controller.reset(xi0)  # a new run starts over
+    controller.step(xi0, 0.0)
+
+
+def test_build_refuses_a_time_that_is_not_a_number() -> None:
+    scenario = get_builtin("paper-planar4")
+    controller = scenario.make_controller("predictive", 2)
+    xi0 = scenario.initial_state(2)
+    with pytest.raises(InvalidInputError, match=r"call reset\(xi0\) before build\(\)"):
+        controller.build(xi0, 0.0)
+    controller.reset(xi0)
+    with pytest.raises(InvalidInputError, match=r"t must be a number of seconds, got '0\.1'"):
+        controller.build(xi0, "0.1")  # type: ignore[arg-type]

@@ -7,8 +7,8 @@ pseudo-inverse (velocity level), and writes into a folder
   ``predik run --json`` writes (:class:`~predik.simulation.metrics.RunMetrics`; schema
   :data:`COMPARISON_SCHEMA`);
 - ``metrics.md``: the same as a Markdown table (the command line's table,
-  :func:`~predik.simulation.metrics.render_metrics`), with the paper's claims as measured
-  factors;
+  :func:`~predik.simulation.metrics.render_metrics`), and on the paper's scenario (or a
+  file with ``paper_claims = true``) the paper's claims as measured factors;
 - ``fig1_arm.png``: the arm along the circle (the paper's Figure 1);
 - ``fig2_velocities_k1.png``, ``fig3_velocities_k2.png``, ``fig4_accelerations_k2.png``: the
   local QP (dashed magenta) against the predictive controller (solid blue), as Figures 2-4;
@@ -21,7 +21,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -29,7 +29,7 @@ from .exceptions import InvalidInputError
 from .scenarios.loader import load_scenario
 from .scenarios.scenario import Scenario, peer_baselines
 from .simulation.loop import RunResult, simulate
-from .simulation.metrics import METRICS_SCHEMA, RunMetrics, render_metrics
+from .simulation.metrics import METRICS_SCHEMA, TABLE_CAPTION, RunMetrics, render_metrics
 
 RunSpec = tuple[str, int]
 """``(controller kind, order k)``."""
@@ -89,10 +89,31 @@ class Comparison:
     Attributes:
         scenario: The scenario.
         runs: The runs, in the order they were made.
+        not_run: The runs asked for but not made, because the comparison was interrupted
+            (Ctrl-C) during or before them.
     """
 
     scenario: Scenario
     runs: list[ComparisonRun]
+    not_run: list[RunSpec] = field(default_factory=list)
+
+    @property
+    def interrupted(self) -> bool:
+        """Whether Ctrl-C stopped the comparison (a run cut short, or runs not made)."""
+        return bool(self.not_run) or any(run.result.interrupted for run in self.runs)
+
+    def interruption_note(self) -> str:
+        """One sentence on what an interrupted comparison covers ("" if it was not)."""
+        if not self.interrupted:
+            return ""
+        parts = [
+            f"{run.label} stopped at {run.result.metrics['duration_s']:g} s"
+            for run in self.runs
+            if run.result.interrupted
+        ]
+        if self.not_run:
+            parts.append("not run: " + ", ".join(f"{kind} k={k}" for kind, k in self.not_run))
+        return "Interrupted (Ctrl-C): " + "; ".join(parts) + "."
 
     def get(self, kind: str, order: int) -> ComparisonRun | None:
         """The run of ``kind`` at order k, or ``None`` if it was not made."""
@@ -123,6 +144,9 @@ def run_comparison(
         duration: Simulated time [s]; default the task's duration.
         progress: Called as ``progress(label, done, total)`` during each run.
 
+    Ctrl-C (``KeyboardInterrupt``) stops the comparison: the run under way keeps its cycles
+    (marked interrupted), the later ones are listed in :attr:`Comparison.not_run`.
+
     Raises:
         ScenarioError: Unknown scenario name, unreadable or malformed file.
         InvalidInputError: Unknown controller kind, unsupported order, empty ``runs``.
@@ -132,21 +156,27 @@ def run_comparison(
         runs = DEFAULT_RUNS + peer_baselines(spec)
     if not runs:
         raise InvalidInputError("runs must name at least one (controller, order) pair, got none")
-    done: list[ComparisonRun] = []
-    for kind, order in runs:
-        controller = spec.make_controller(kind, order)
+    comparison = Comparison(spec, [])
+    for index, (kind, order) in enumerate(runs):
         label = f"{kind} k={order}"
         callback = None if progress is None else _labelled(progress, label)
-
-        result = simulate(
-            controller,
-            spec.initial_state(order),
-            duration,
-            scenario=spec.name,
-            progress=callback,
-        )
-        done.append(ComparisonRun(kind, order, result))
-    return Comparison(spec, done)
+        try:
+            result = simulate(
+                spec.make_controller(kind, order),
+                spec.initial_state(order),
+                duration,
+                scenario=spec.name,
+                progress=callback,
+                range_reference=spec.range_reference,
+            )
+        except KeyboardInterrupt:  # while building a controller, before its first cycle
+            comparison.not_run = list(runs[index:])
+            break
+        comparison.runs.append(ComparisonRun(kind, order, result))
+        if result.interrupted:
+            comparison.not_run = list(runs[index + 1 :])
+            break
+    return comparison
 
 
 def _labelled(progress: ComparisonProgress, label: str) -> Callable[[int, int], None]:
@@ -198,77 +228,79 @@ def paper_claims(metrics: Sequence[MetricsLike]) -> dict[str, float]:
     return claims
 
 
-def metrics_markdown(metrics: Sequence[RunMetrics], title: str = "") -> str:
-    """A Markdown table of the runs, followed by the paper's claims as factors.
+def metrics_markdown(
+    metrics: Sequence[RunMetrics], title: str = "", *, claims: bool = False
+) -> str:
+    """A Markdown table of the runs, and with ``claims`` the paper's claims as factors.
 
-    The table is the command line's (:func:`~predik.simulation.metrics.render_metrics`).
+    The table is the command line's (:func:`~predik.simulation.metrics.render_metrics`) with
+    its caption. The claims compare the paper's own runs (Section 4): they belong to the
+    paper's scenario (:attr:`Scenario.paper_claims <predik.scenarios.Scenario.paper_claims>`).
     """
     lines = [f"## {title}", ""] if title else []
-    lines += [
-        render_metrics(metrics).to_markdown(),
-        "",
-        "Control rms: RMS of the applied command (rad/s for k = 1, rad/s² for k = 2). "
-        "Peaks of derivatives above the command are backward finite differences. "
-        "Violations: largest excess beyond a bound (0: none). Saturated cycles: a joint's "
-        "command at its bound.",
-    ]
-    claims = paper_claims(metrics)
-    if claims:
+    lines += [render_metrics(metrics).to_markdown(), "", TABLE_CAPTION]
+    measured = paper_claims(metrics) if claims else {}
+    if measured:
         lines += ["", "Paper's claims, measured:", ""]
-        if "k1_peak_acceleration_ratio" in claims:
+        if "k1_peak_acceleration_ratio" in measured:
             lines.append(
                 f"- k = 1: the local QP's peak abs q̈ is "
-                f"{claims['k1_peak_acceleration_ratio']:.1f} × the predictive one's."
+                f"{measured['k1_peak_acceleration_ratio']:.1f} × the predictive one's."
             )
-        if "k2_control_rms_ratio" in claims:
+        if "k2_control_rms_ratio" in measured:
             lines.append(
                 f"- k = 2: the local QP's peak abs q̈ is "
-                f"{claims['k2_local_peak_acceleration']:.4g} rad/s² "
-                f"(predictive: {claims['k2_predictive_peak_acceleration']:.4g} rad/s²); "
-                f"its control rms is {claims['k2_control_rms_ratio']:.2f} × the predictive one's."
+                f"{measured['k2_local_peak_acceleration']:.4g} rad/s² "
+                f"(predictive: {measured['k2_predictive_peak_acceleration']:.4g} rad/s²); "
+                f"its control rms is {measured['k2_control_rms_ratio']:.2f} × the predictive one's."
             )
-        if "k2_local_saturated_cycles" in claims:
+        if "k2_local_saturated_cycles" in measured:
             lines.append(
                 f"- k = 2: cycles with an acceleration at its bound: local QP "
-                f"{claims['k2_local_saturated_cycles']:.0f}, predictive "
-                f"{claims['k2_predictive_saturated_cycles']:.0f}."
+                f"{measured['k2_local_saturated_cycles']:.0f}, predictive "
+                f"{measured['k2_predictive_saturated_cycles']:.0f}."
             )
     return "\n".join(lines) + "\n"
 
 
-def write_comparison(comparison: Comparison, out: str | Path) -> list[Path]:
-    """Write ``metrics.json``, ``metrics.md`` and the figures into ``out`` (created).
+ComparisonFile = tuple[str, Callable[[Path], None]]
+"""``(file name, write(path))``: one output of a comparison, written on its own."""
 
-    A figure whose runs are missing from the comparison is skipped.
 
-    Returns:
-        The paths written.
+def comparison_files(comparison: Comparison) -> list[ComparisonFile]:
+    """The files of a comparison's folder, each with the function that writes it.
+
+    ``metrics.json``, ``metrics.md`` and the figures of :data:`FIGURES` (a figure whose runs
+    are missing is left out; each figure is drawn only when it is written). An interrupted
+    comparison says so at the top of ``metrics.md`` and in every figure's title.
     """
-    from .plots.arm import arm_figure
-    from .plots.comparison import profile_comparison_figure, task_error_comparison_figure
-    from .plots.files import save_figures
+    spec, metrics = comparison.scenario, comparison.metrics
+    note = comparison.interruption_note()
+    mark = " [interrupted]" if note else ""
 
-    folder = Path(out)
-    folder.mkdir(parents=True, exist_ok=True)
-    spec, written = comparison.scenario, []
-    metrics = comparison.metrics
-    (folder / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n", encoding="utf-8")
-    (folder / "metrics.md").write_text(
-        metrics_markdown(metrics, title=f"{spec.name}: predictive vs local resolution"),
-        encoding="utf-8",
-    )
-    written += [folder / "metrics.json", folder / "metrics.md"]
-    figures: list[tuple[str, Any]] = []
+    def write_json(path: Path) -> None:
+        path.write_text(json.dumps(metrics, indent=2) + "\n", encoding="utf-8")
+
+    def write_markdown(path: Path) -> None:
+        text = metrics_markdown(
+            metrics, title=f"{spec.name}: predictive vs local resolution", claims=spec.paper_claims
+        )
+        path.write_text(f"{note}\n\n{text}" if note else text, encoding="utf-8")
+
+    files: list[ComparisonFile] = [("metrics.json", write_json), ("metrics.md", write_markdown)]
+    if not comparison.runs:
+        return files
     arm_run = comparison.get("predictive", 2) or comparison.runs[0]
-    figures.append(
+    files.append(
         (
             "fig1_arm.png",
-            arm_figure(
-                spec.robot,
-                arm_run.result.log,
-                spec.task,
-                title=f"{spec.name}: task and arm configurations ({arm_run.label})",
-            )[0],
+            _figure(
+                lambda: _arm_figure(
+                    spec,
+                    arm_run,
+                    f"{spec.name}: task and arm configurations ({arm_run.label})" + mark,
+                )
+            ),
         )
     )
     for name, order, derivative, figure_no in (
@@ -282,23 +314,72 @@ def write_comparison(comparison: Comparison, out: str | Path) -> list[Path]:
             continue
         what = "velocities" if derivative == 1 else "accelerations"
         title = (
-            f"{spec.name}: joint {what}, k = {order} (cf. the paper's Fig. {figure_no})\n"
+            f"{spec.name}: joint {what}, k = {order} (cf. the paper's Fig. {figure_no}){mark}\n"
             "local QP dashed magenta, predictive solid blue"
         )
-        figures.append(
-            (name, profile_comparison_figure(present, spec.bounds, derivative, title)[0])
-        )
-    figures.append(
+        files.append((name, _figure(_profiles(present, spec, derivative, title))))
+    runs = [(r.label, r.kind, r.result.log) for r in comparison.runs]
+    files.append(
         (
             "task_error.png",
-            task_error_comparison_figure(
-                [(r.label, r.kind, r.result.log) for r in comparison.runs],
-                spec.task,
-                title=f"{spec.name}: end-effector position error",
-            )[0],
+            _figure(
+                lambda: _task_errors(runs, spec, f"{spec.name}: end-effector position error{mark}")
+            ),
         )
     )
-    return written + save_figures(figures, folder, dpi=130)
+    return files
+
+
+def _figure(draw: Callable[[], Any]) -> Callable[[Path], None]:
+    """The writer of one figure: drawn when written, saved at 130 dpi."""
+
+    def write(path: Path) -> None:
+        from .plots.files import save_figures
+
+        save_figures([(path.name, draw())], path.parent, dpi=130)
+
+    return write
+
+
+def _arm_figure(spec: Scenario, run: ComparisonRun, title: str) -> Any:
+    from .plots.arm import arm_figure
+
+    return arm_figure(spec.robot, run.result.log, spec.task, title=title)[0]
+
+
+def _profiles(
+    present: list[tuple[str, str, Any]], spec: Scenario, derivative: int, title: str
+) -> Callable[[], Any]:
+    def draw() -> Any:
+        from .plots.comparison import profile_comparison_figure
+
+        return profile_comparison_figure(present, spec.bounds, derivative, title)[0]
+
+    return draw
+
+
+def _task_errors(runs: list[tuple[str, str, Any]], spec: Scenario, title: str) -> Any:
+    from .plots.comparison import task_error_comparison_figure
+
+    return task_error_comparison_figure(runs, spec.task, title=title)[0]
+
+
+def write_comparison(comparison: Comparison, out: str | Path) -> list[Path]:
+    """Write ``metrics.json``, ``metrics.md`` and the figures into ``out`` (created).
+
+    Every file of :func:`comparison_files` is written; the command line writes them one by one
+    instead, so that one that fails loses nothing else.
+
+    Returns:
+        The paths written.
+    """
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, write in comparison_files(comparison):
+        write(folder / name)
+        written.append(folder / name)
+    return written
 
 
 def compare(

@@ -54,11 +54,7 @@ class TimeGrid:
                 f"control_ends[-1] = {float(ends[-1])!r} s lies beyond the last prediction instant "
                 f"{float(taus[-1])!r} s: the inputs after it would influence no prediction"
             )
-        if ends[0] < sample_time * (1.0 - 1e-12):
-            raise InvalidInputError(
-                f"control_ends[0] = {ends[0]} s is shorter than sample_time = {sample_time!r} s:"
-                " the first input is applied for a whole sample, so its step must last at least T"
-            )
+        _check_first_step("control_ends[0]", float(ends[0]), sample_time)
         object.__setattr__(self, "sample_time", sample_time)
         object.__setattr__(self, "control_ends", readonly(ends))
         object.__setattr__(self, "prediction_times", readonly(taus))
@@ -113,9 +109,12 @@ class TimeGrid:
         starts = as_increasing("step_starts", step_starts, strictly_positive=False)
         if starts[0] != 0.0:
             raise InvalidInputError(f"step_starts[0] must be 0, got {starts[0]}")
-        last = starts[-1] - starts[-2] if starts.size > 1 else as_positive_float("T", sample_time)
+        T = as_positive_float("sample_time", sample_time)
+        if starts.size > 1:
+            _check_first_step("step_starts[1]", float(starts[1]), T)
+        last = starts[-1] - starts[-2] if starts.size > 1 else T
         ends = np.concatenate((starts[1:], [starts[-1] + last]))
-        return cls(sample_time, ends, np.asarray(prediction_times, dtype=float), tail)
+        return cls(sample_time, ends, as_increasing("prediction_times", prediction_times), tail)
 
     @classmethod
     def table1(cls, sample_time: float = 1e-3, tail: Tail = "zero") -> TimeGrid:
@@ -161,8 +160,7 @@ class TimeGrid:
             tail: Input after the control horizon.
         """
         T = as_positive_float("sample_time", sample_time)
-        if isinstance(n_control, bool) or not isinstance(n_control, int) or n_control < 1:
-            raise InvalidInputError(f"n_control must be an integer >= 1, got {n_control!r}")
+        n_control = _count("n_control", n_control)
         if not factor > 1.0:
             raise InvalidInputError(f"factor must be > 1, got {factor!r}")
         ends = float(factor) ** np.arange(n_control) * T
@@ -183,11 +181,8 @@ class TimeGrid:
     ) -> TimeGrid:
         """Classic discrete-time MPC grid: every instant one sample apart."""
         T = as_positive_float("sample_time", sample_time)
-        if n_control < 1 or n_prediction < 1:
-            raise InvalidInputError(
-                f"n_control and n_prediction must be >= 1, got {n_control} and {n_prediction}"
-            )
-        return cls(T, T * np.arange(1, n_control + 1), T * np.arange(1, n_prediction + 1), tail)
+        c, p = _count("n_control", n_control), _count("n_prediction", n_prediction)
+        return cls(T, T * np.arange(1, c + 1), T * np.arange(1, p + 1), tail)
 
     @classmethod
     def geometric(
@@ -214,6 +209,8 @@ class TimeGrid:
         """
         T = as_positive_float("sample_time", sample_time)
         horizon = as_positive_float("prediction_horizon", prediction_horizon)
+        n_control = _count("n_control", n_control)
+        n_prediction = _count("n_prediction", n_prediction)
         if control_horizon is None:
             control_horizon = max(horizon / 20.0, n_control * T)
         return cls(
@@ -223,6 +220,23 @@ class TimeGrid:
             ),
             _geometric_instants(T, n_prediction, horizon),
             tail,
+        )
+
+
+def _count(name: str, value: int) -> int:
+    """A number of instants: an integer >= 1."""
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+        raise InvalidInputError(f"{name} must be an integer >= 1, got {value!r}")
+    return int(value)
+
+
+def _check_first_step(name: str, end: float, sample_time: float) -> None:
+    """Refuse a first input step shorter than one sample: that input is applied for T."""
+    if end < sample_time * (1.0 - 1e-12):
+        raise InvalidInputError(
+            f"{name} = {end!r} s is shorter than sample_time = {sample_time!r} s: the first "
+            "input is applied for a whole sample, so its step must last at least T; lengthen "
+            "the first step or shorten sample_time"
         )
 
 

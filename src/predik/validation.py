@@ -3,18 +3,21 @@
 Each function returns a clean ``float64`` copy of its argument or raises
 :class:`~predik.exceptions.InvalidInputError` with a message of the form
 ``"<name> must have shape (4,), got (3,)"``. Copies matter: a user who later edits the array they
-passed in must not change a controller that was built from it.
+passed in must not change a controller that was built from it. Booleans and strings are never
+numbers here (NumPy and ``float`` would read ``True`` as 1 and ``"2"`` as 2). :func:`located`
+names the section of a scenario file in the errors raised while it is read.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .exceptions import InvalidInputError
+from .exceptions import InvalidInputError, ScenarioError
 
 FloatArray = NDArray[np.floating[Any]]
 
@@ -38,12 +41,20 @@ def as_float_array(
         A writable float64 copy of ``value``.
 
     Raises:
-        InvalidInputError: On a shape mismatch, a non-numeric value, NaN or (unless allowed) inf.
+        InvalidInputError: On a shape mismatch, a non-numeric value (NumPy would read ``True``
+            as 1 and ``"2"`` as 2: booleans and strings are refused), NaN or (unless allowed)
+            inf.
     """
+    bad = _first_non_number(value)
+    if bad is not None:
+        inside = "" if bad is value else f" in {value!r}"
+        raise InvalidInputError(f"{name} must hold numbers only, got {bad!r}{inside}")
     try:
         array = np.array(value, dtype=np.float64, copy=True)
     except (TypeError, ValueError) as error:
-        raise InvalidInputError(f"{name} must be numeric, got {value!r}") from error
+        raise InvalidInputError(
+            f"{name} must be a number or a list of numbers (rows of equal length), got {value!r}"
+        ) from error
     if shape is not None:
         expected = tuple(shape)
         pairs = zip(array.shape, expected, strict=False)
@@ -61,7 +72,12 @@ def as_float_array(
 
 
 def as_positive_float(name: str, value: float, *, allow_zero: bool = False) -> float:
-    """Check that ``value`` is a finite positive (or, if allowed, non-negative) number."""
+    """Check that ``value`` is a finite positive (or, if allowed, non-negative) number.
+
+    Booleans and strings are refused (``float`` would read ``True`` as 1 and ``"2"`` as 2).
+    """
+    if _first_non_number(value) is not None:
+        raise InvalidInputError(f"{name} must be a number, got {value!r}")
     try:
         number = float(value)
     except (TypeError, ValueError) as error:
@@ -70,6 +86,57 @@ def as_positive_float(name: str, value: float, *, allow_zero: bool = False) -> f
         qualifier = "non-negative" if allow_zero else "positive"
         raise InvalidInputError(f"{name} must be a finite {qualifier} number, got {value!r}")
     return number
+
+
+def as_number(name: str, value: Any) -> float:
+    """``value`` as a float: an int or a float, not a boolean, a string or a list."""
+    if isinstance(value, _NOT_NUMBERS) or not isinstance(value, int | float | np.number):
+        raise InvalidInputError(f"{name} must be a number, got {value!r}")
+    return float(value)
+
+
+def as_integer(name: str, value: Any) -> int:
+    """``value`` as an int: a float (2.0 or 2.9) and a boolean are refused."""
+    if isinstance(value, _NOT_NUMBERS) or not isinstance(value, int | np.integer):
+        raise InvalidInputError(f"{name} must be an integer, got {value!r}")
+    return int(value)
+
+
+def as_flag(name: str, value: Any) -> bool:
+    """``value`` as a bool: only ``True`` and ``False`` (1 and "yes" are refused)."""
+    if not isinstance(value, bool | np.bool_):
+        raise InvalidInputError(f"{name} must be true or false, got {value!r}")
+    return bool(value)
+
+
+def as_text(name: str, value: Any) -> str:
+    """``value`` as a str (a number is refused rather than converted)."""
+    if not isinstance(value, str):
+        raise InvalidInputError(f"{name} must be a string, got {value!r}")
+    return value
+
+
+def as_table(name: str, value: Any) -> dict[str, Any]:
+    """``value`` as a dict (a TOML table), e.g. a backend's settings."""
+    if not isinstance(value, dict):
+        raise InvalidInputError(f"{name} must be a table, got {value!r}")
+    return value
+
+
+@contextmanager
+def located(where: str) -> Iterator[None]:
+    """Put ``where`` (e.g. ``"[task]"``) before the message of an input error raised inside.
+
+    The error becomes a :class:`~predik.exceptions.ScenarioError`, so that a scenario file's
+    reader learns the section of the key a constructor refused. A ScenarioError passes as it
+    is: its message already says where.
+    """
+    try:
+        yield
+    except ScenarioError:
+        raise
+    except InvalidInputError as error:
+        raise ScenarioError(f"{where} {error}") from error
 
 
 def as_increasing(name: str, value: ArrayLike, *, strictly_positive: bool = True) -> FloatArray:
@@ -94,6 +161,23 @@ def as_order(value: int) -> int:
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value not in (1, 2, 3):
         raise InvalidInputError(f"order must be 1, 2 or 3, got {value!r}")
     return int(value)
+
+
+_NOT_NUMBERS = (bool, np.bool_, str, bytes)
+
+
+def _first_non_number(value: Any) -> Any:
+    """The first boolean or string in ``value`` (a scalar, nested lists or an array), or None."""
+    if isinstance(value, np.ndarray):
+        return value if value.dtype.kind in "bUS" else None
+    if isinstance(value, _NOT_NUMBERS):
+        return value
+    if isinstance(value, list | tuple):
+        for item in value:
+            found = _first_non_number(item)
+            if found is not None:
+                return found
+    return None
 
 
 def readonly(array: FloatArray) -> FloatArray:

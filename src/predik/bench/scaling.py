@@ -104,12 +104,23 @@ def sweep(cycles: int, full: bool) -> list[ScalingRow]:
     return rows
 
 
-def plot(rows: list[ScalingRow], path: str | Path) -> None:
-    """Write the median cycle and solve times of the sweep against each size, log-log."""
+def plot(rows: list[ScalingRow], path: str | Path) -> Any:
+    """Write the median cycle and solve times [µs] of the sweep against each size, log-log.
+
+    One panel per swept size (joints n, prediction instants p, control instants c), one colour
+    per order k: solid the whole cycle (build and solve), dashed the QP solve alone. The sizes
+    of the sweep are the major ticks, written as plain numbers.
+
+    Returns:
+        The figure (already saved to ``path``).
+    """
+    from matplotlib.ticker import FixedLocator, FuncFormatter, LogLocator, NullFormatter
+
     from ..plots.files import new_figure
 
-    fig = new_figure((13, 4))
+    fig = new_figure((13, 4.4))
     axes = fig.subplots(1, 3, sharey=True)
+    colors = {1: "tab:blue", 2: "tab:orange", 3: "tab:green"}
     for ax, key, fixed, label in (
         (axes[0], "joints", {"control": 10, "prediction": 40}, "joints n (c = 10, p = 40)"),
         (
@@ -120,6 +131,7 @@ def plot(rows: list[ScalingRow], path: str | Path) -> None:
         ),
         (axes[2], "control", {"joints": 4}, "control instants c (n = 4, p = max(40, c))"),
     ):
+        sizes: set[int] = set()
         for order in (1, 2, 3):
             sel = [
                 r
@@ -130,13 +142,27 @@ def plot(rows: list[ScalingRow], path: str | Path) -> None:
             ]
             sel = sorted({r[key]: r for r in sel}.values(), key=lambda r: r[key])
             x = [r[key] for r in sel]
-            ax.plot(x, [1e6 * r["cycle_median_s"] for r in sel], "o-", label=f"k = {order} cycle")
-            ax.plot(x, [1e6 * r["solve_median_s"] for r in sel], "x--", label=f"k = {order} solve")
+            sizes.update(x)
+            color = colors[order]
+            cycle = [1e6 * r["cycle_median_s"] for r in sel]
+            solve = [1e6 * r["solve_median_s"] for r in sel]
+            ax.plot(x, cycle, "o-", color=color, label=f"k = {order}: whole cycle")
+            ax.plot(x, solve, "x--", color=color, label=f"k = {order}: QP solve")
         ax.set_xscale("log")
         ax.set_yscale("log")
+        # Log axes label 3×10¹, 4×10¹ as minor ticks that collide; the swept sizes read better.
+        ax.xaxis.set_major_locator(FixedLocator(sorted(sizes)))
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_xlabel(label)
         ax.grid(True, which="both", alpha=0.3)
     axes[0].set_ylabel("median time [µs]")
-    axes[0].legend(fontsize=7)
-    fig.tight_layout()
+    # 1-2-5 steps in plain numbers: the span is one or two decades, 10² and 10³ alone are sparse.
+    axes[0].yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+    axes[0].yaxis.set_major_formatter(FuncFormatter(lambda value, _: f"{value:g}"))
+    axes[0].yaxis.set_minor_formatter(NullFormatter())
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="upper center", ncol=6, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0.0, 0.0, 1.0, 0.93))
     fig.savefig(path, dpi=120)
+    return fig

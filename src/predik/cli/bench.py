@@ -6,6 +6,8 @@ import os
 
 import click
 
+from .outputs import OutputPlan
+
 
 @click.command()
 @click.option(
@@ -26,9 +28,16 @@ import click
 )
 def bench(json_path: str, mode: str | None, cpu: int | None) -> None:
     """Time whole cycles (paper-planar4, panda-circle vs pink), compare QP solvers, sweep sizes."""
+    OutputPlan().file("--json", json_path)
     if cpu is not None:
         if not hasattr(os, "sched_setaffinity"):
             raise click.ClickException("--cpu needs os.sched_setaffinity (Linux)")
+        allowed = sorted(os.sched_getaffinity(0))
+        if cpu not in allowed:
+            raise click.UsageError(
+                f"--cpu {cpu}: no such core for this process; available: "
+                + ", ".join(map(str, allowed))
+            )
         os.sched_setaffinity(0, {cpu})
     from ..bench.runner import run
 

@@ -2,15 +2,32 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import click
 from rich.progress import BarColumn, Progress, TaskID, TextColumn, TimeElapsedColumn
 
-from ..comparison import DEFAULT_RUNS, paper_claims, run_comparison, write_comparison
+from ..comparison import (
+    DEFAULT_RUNS,
+    FIGURES,
+    Comparison,
+    RunSpec,
+    comparison_files,
+    paper_claims,
+    run_comparison,
+)
 from ..exceptions import PredikError
-from ..scenarios.scenario import peer_baselines
-from .common import console, duration_option, metrics_table, open_scenario, stdout_console
+from ..scenarios.scenario import Scenario, peer_baselines
+from .common import (
+    ProgressLines,
+    console,
+    duration_option,
+    open_scenario,
+    print_metrics,
+    scenario_inputs,
+)
+from .outputs import OutputPlan, OutputWriter
 
 
 @click.command()
@@ -33,14 +50,41 @@ def compare(scenario: str, out_dir: str, duration: float | None) -> None:
     task_error.png into the --out folder.
     """
     spec = open_scenario(scenario)
+    plan = OutputPlan(inputs=scenario_inputs(scenario))
+    out = plan.folder("--out", out_dir, writes=("metrics.json", "metrics.md", *FIGURES))
     runs = DEFAULT_RUNS + peer_baselines(spec)
+    try:
+        comparison = _run(spec, runs, duration)
+    except PredikError as error:
+        raise click.ClickException(str(error)) from error
+    print_metrics(comparison.metrics, title=f"{spec.name}: compare")
+    if spec.paper_claims:
+        for name, value in paper_claims(comparison.metrics).items():
+            console.print(f"{name}: {value:.4g}")
+    if comparison.interrupted:
+        console.print(f"[yellow]{comparison.interruption_note()}")
+    outputs = [(name, _writing(write, out / name)) for name, write in comparison_files(comparison)]
+    OutputWriter().write_all(outputs, interrupted=comparison.interrupted)
+
+
+def _writing(write: Callable[[Path], None], path: Path) -> Callable[[], Path]:
+    def action() -> Path:
+        write(path)
+        return path
+
+    return action
+
+
+def _run(spec: Scenario, runs: tuple[RunSpec, ...], duration: float | None) -> Comparison:
+    """The comparison, with a progress bar per run (progress lines without a TTY)."""
+    if not console.is_terminal:
+        return run_comparison(spec, runs, duration=duration, progress=ProgressLines())
     with Progress(
         TextColumn("[bold]{task.description:<22}"),
         BarColumn(),
         TextColumn("{task.completed}/{task.total} cycles"),
         TimeElapsedColumn(),
         console=console,
-        disable=not console.is_terminal,
     ) as progress:
         tasks: dict[str, TaskID] = {
             f"{kind} k={order}": progress.add_task(f"{kind} k={order}", total=None)
@@ -50,12 +94,4 @@ def compare(scenario: str, out_dir: str, duration: float | None) -> None:
         def update(label: str, done: int, total: int) -> None:
             progress.update(tasks[label], completed=done, total=total)
 
-        try:
-            comparison = run_comparison(spec, runs, duration=duration, progress=update)
-        except PredikError as error:
-            raise click.ClickException(str(error)) from error
-    stdout_console().print(metrics_table(comparison.metrics, title=f"{spec.name}: compare"))
-    for name, value in paper_claims(comparison.metrics).items():
-        console.print(f"{name}: {value:.4g}")
-    for path in write_comparison(comparison, Path(out_dir)):
-        console.print(f"written {path}")
+        return run_comparison(spec, runs, duration=duration, progress=update)

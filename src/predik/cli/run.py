@@ -8,17 +8,17 @@ import click
 
 from ..exceptions import PredikError
 from ..scenarios.builtin import builtin_scenarios
-from ..scenarios.scenario import controller_kinds
-from ..simulation.loop import simulate
+from ..scenarios.scenario import Scenario, controller_kinds
+from ..simulation.loop import RunResult, simulate
 from .common import (
-    console,
     duration_option,
-    metrics_table,
     open_scenario,
+    print_metrics,
     progress_bar,
-    stdout_console,
+    scenario_inputs,
     write_json,
 )
+from .outputs import Output, OutputPlan, OutputWriter
 
 
 @click.command()
@@ -67,33 +67,53 @@ def run(
     plots_dir: str | None,
     log_path: str | None,
 ) -> None:
-    """Run a controller in closed loop on SCENARIO (a built-in name or a TOML file)."""
+    """Run a controller in closed loop on SCENARIO (a built-in name or a TOML file).
+
+    Every output path is checked before the run; each output is written on its own. Exit
+    code: 0, 1 if an output could not be written, 130 if the run was interrupted (Ctrl-C; the
+    outputs then cover the cycles run).
+    """
     spec = open_scenario(scenario)
+    plan = OutputPlan(inputs=scenario_inputs(scenario))
+    json_file = plan.file("--json", json_path) if json_path else None
+    log_file = plan.file("--log", log_path) if log_path else None
+    plots = plan.folder("--plots", plots_dir, _run_figures()) if plots_dir else None
     try:
         controller = spec.make_controller(kind, order)
         k = controller.order
         cycles = round((duration or spec.task.duration) / controller.sample_time)
         with progress_bar(f"{spec.name} · {kind} k={k}", cycles) as update:
             result = simulate(
-                controller, spec.initial_state(k), duration, scenario=spec.name, progress=update
+                controller,
+                spec.initial_state(k),
+                duration,
+                scenario=spec.name,
+                progress=update,
+                range_reference=spec.range_reference,
             )
     except PredikError as error:
         raise click.ClickException(str(error)) from error
-    stdout_console().print(metrics_table([result.metrics], title=f"{spec.name}"))
-    if result.interrupted:
-        console.print("[yellow]interrupted: the metrics and files cover the cycles run so far")
-    if json_path:
-        write_json(json_path, result.metrics)
-        console.print(f"metrics written to {json_path}")
-    if log_path:
-        Path(log_path).parent.mkdir(parents=True, exist_ok=True)
-        result.log.save(log_path)
-        console.print(f"log written to {log_path}")
-    if plots_dir:
-        from ..plots.timeseries import save_run_figures
+    print_metrics([result.metrics], title=f"{spec.name}")
+    outputs: list[Output] = []
+    if json_file is not None:
+        outputs.append(("metrics", lambda: write_json(json_file, result.metrics)))
+    if log_file is not None:
+        outputs.append(("log", lambda: result.log.save(log_file)))
+    if plots is not None:
+        outputs.append(("figures", lambda: _save_figures(result, spec, plots)))
+    OutputWriter().write_all(outputs, interrupted=result.interrupted)
 
-        for path in save_run_figures(result, spec, plots_dir):
-            console.print(f"figure written to {path}")
+
+def _save_figures(result: RunResult, spec: Scenario, folder: Path) -> list[Path]:
+    from ..plots.timeseries import save_run_figures
+
+    return save_run_figures(result, spec, folder)
+
+
+def _run_figures() -> tuple[str, ...]:
+    from ..plots.timeseries import RUN_FIGURES  # imports matplotlib: only when plots are asked
+
+    return RUN_FIGURES
 
 
 @click.command()

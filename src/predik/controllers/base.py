@@ -7,6 +7,7 @@ receives the measured state ξ (joint-major, (15)) and the time, and returns the
 
 from __future__ import annotations
 
+import math
 import time
 from abc import ABC, abstractmethod
 from dataclasses import dataclass, field
@@ -86,21 +87,36 @@ class Controller(ABC):
         return {"variables": 0, "equalities": 0, "inequalities": 0}
 
     _started: bool = False  # set by reset()
+    _last_time: float = -np.inf  # time of the last cycle (or of reset)
     # Where the joints are, for a braking step: the last valid state and, if set, the command
     # applied since (the state is then moved one sample ahead by it, see _braking_state).
     _origin: FloatArray | None = None
     _origin_command: FloatArray | None = None
     _hold_cache: tuple[FloatArray, FloatArray] | None = None
 
-    def _begin_cycle(self, xi: ArrayLike) -> tuple[float, FloatArray | None]:
+    def _start(self, t0: float) -> None:
+        """End of :meth:`reset`: cycles may start, from time t0 on."""
+        self._last_time = t0
+        self._started = True
+
+    def _begin_cycle(self, xi: ArrayLike, t: float) -> tuple[float, FloatArray | None]:
         """Start a cycle: the clock, and the measured state (``None`` if NaN/inf).
 
         Raises:
-            InvalidInputError: If :meth:`reset` was not called, or ξ has the wrong shape.
+            InvalidInputError: If :meth:`reset` was not called, ξ has the wrong shape, or t is
+                not a finite number or goes back before the last cycle's time.
         """
+        start = time.perf_counter()
         if not self._started:
             raise InvalidInputError("call reset(xi0) before step()")
-        return time.perf_counter(), self._measured_state(xi)
+        now = cycle_time(t, "t")
+        if now < self._last_time:
+            raise InvalidInputError(
+                f"t = {now!r} s is before the last cycle's t = {self._last_time!r} s: time must "
+                "not go backwards; call reset(xi0, t0) to start a new run"
+            )
+        self._last_time = now
+        return start, self._measured_state(xi)
 
     def _remember(self, state: FloatArray, command: FloatArray | None = None) -> None:
         """Note where the joints are, for a later braking step.
@@ -181,7 +197,10 @@ class Controller(ABC):
         Raises:
             InvalidInputError: On a wrong shape (a programming error, not a sensor fault).
         """
-        state = np.array(xi, dtype=float)
+        try:
+            state = np.array(xi, dtype=float)
+        except (TypeError, ValueError) as error:
+            raise InvalidInputError(f"state must hold numbers only, got {xi!r}") from error
         if state.shape != self._measured_shape:
             raise InvalidInputError(
                 f"state must have shape {self._measured_shape}, got {state.shape}"
@@ -199,6 +218,20 @@ class Controller(ABC):
     def _state_shape(self) -> tuple[int, int]:
         """``(n, k)``: the state as a matrix, one row per joint."""
         return (self.n_joints, self.order)
+
+
+def cycle_time(t: object, name: str) -> float:
+    """A cycle's time [s] as a float; anything but a finite real number is an error.
+
+    Raises:
+        InvalidInputError: On a string, a bool, an array, NaN or inf, naming ``name``.
+    """
+    if isinstance(t, bool) or not isinstance(t, int | float | np.integer | np.floating):
+        raise InvalidInputError(f"{name} must be a number of seconds, got {t!r}")
+    value = float(t)
+    if not math.isfinite(value):
+        raise InvalidInputError(f"{name} must be finite, got {value!r}")
+    return value
 
 
 def braking_command(

@@ -29,7 +29,7 @@ from ..tasks.orientation import OrientationReference
 from ..tasks.pose import PoseTask
 from ..tasks.task import PositionTask, Task, check_initial_error
 from ..validation import FloatArray, as_float_array, as_positive_float
-from .base import Controller, StepResult, as_initial_state
+from .base import Controller, StepResult, as_initial_state, cycle_time
 
 try:
     import pink
@@ -135,6 +135,7 @@ class PinkController(Controller):
 
     def reset(self, xi0: ArrayLike, t0: float = 0.0) -> None:
         """Check the start (bounds, task error) and set the posture target."""
+        t0 = cycle_time(t0, "t0")
         q0 = as_initial_state(xi0, self.bounds, 1)
         check_initial_error(self.task, q0)
         self._posture_task.set_target(q0 if self._posture is None else self._posture)
@@ -147,11 +148,11 @@ class PinkController(Controller):
             limits=self._limits,
         )
         self._size["inequalities"] = 0 if problem.G is None else int(problem.G.shape[0])
-        self._started = True
+        self._start(t0)
 
     def step(self, xi: ArrayLike, t: float) -> StepResult:
         """Solve pink's ``solve_ik`` toward the reference at t + T; the velocity is the command."""
-        start, state = self._begin_cycle(xi)
+        start, state = self._begin_cycle(xi, t)
         if state is None or self._configuration is None:
             return self._fault("state measurement contains NaN or inf", start)
         self._configuration.update(state[:, 0])

@@ -28,7 +28,7 @@ from ..cycle.ladder import Level
 from ..limits.bounds import JointBounds
 from ..tasks.task import Task, check_initial_error
 from ..validation import FloatArray, as_positive_float
-from .base import Controller, StepResult, as_initial_state
+from .base import Controller, StepResult, as_initial_state, cycle_time
 from .tuning import Tuning
 
 
@@ -99,10 +99,11 @@ class PseudoInverseController(Controller):
 
     def reset(self, xi0: ArrayLike, t0: float = 0.0) -> None:
         """Validate ξ0 (bounds, task start)."""
+        t0 = cycle_time(t0, "t0")
         state = as_initial_state(xi0, self.bounds, 1).reshape(self.n_joints, 1)
         check_initial_error(self.task, state[:, 0], self.config.start_tolerance, t0)
         self._remember(state)
-        self._started = True
+        self._start(t0)
 
     def unsaturated(self, q: FloatArray, t: float) -> FloatArray:
         """The Liégeois command before saturation [rad/s], shape ``(n,)``."""
@@ -118,7 +119,7 @@ class PseudoInverseController(Controller):
 
     def step(self, xi: ArrayLike, t: float) -> StepResult:
         """The saturated pseudo-inverse command for the next sample."""
-        start, state = self._begin_cycle(xi)
+        start, state = self._begin_cycle(xi, t)
         if state is None:
             return self._brake("state measurement contains NaN or inf", start)
         self._remember(state)  # a failure this cycle brakes from the measurement

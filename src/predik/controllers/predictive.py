@@ -38,7 +38,7 @@ from ..qp.solvers import make_solver
 from ..tasks.task import Task, check_initial_error
 from ..timegrid import TimeGrid
 from ..validation import FloatArray, as_order, as_positive_float
-from .base import Controller, StepResult, as_initial_state
+from .base import Controller, StepResult, as_initial_state, cycle_time
 from .tuning import Tuning
 
 # PredictiveConfig fields that come from the shared Tuning.
@@ -229,6 +229,7 @@ class PredictiveController(Controller):
 
     def reset(self, xi0: ArrayLike, t0: float = 0.0) -> None:
         """Validate ξ0 and linearise the first cycle at q0 (docs/design.md, "First cycle")."""
+        t0 = cycle_time(t0, "t0")
         state = as_initial_state(xi0, self.bounds, self.order).reshape(self.n_joints, self.order)
         check_initial_error(self.task, state[:, 0], self.config.start_tolerance, t0)
         self.runner.reset(state[:, 0])
@@ -236,7 +237,7 @@ class PredictiveController(Controller):
         self._remember(state)
         self._delay = 0.0
         self._scaling = 1.0
-        self._started = True
+        self._start(t0)
 
     @property
     def delay(self) -> float:
@@ -250,10 +251,11 @@ class PredictiveController(Controller):
         current prediction q̂, u_prev and task clock; nothing of the controller changes.
 
         Raises:
-            InvalidInputError: Before :meth:`reset`, or if ξ is not finite.
+            InvalidInputError: Before :meth:`reset`, if ξ is not finite or t not a number.
         """
         if not self._started:
             raise InvalidInputError("call reset(xi0) before build()")
+        t = cycle_time(t, "t")
         state = self._measured_state(xi)
         if state is None:
             raise InvalidInputError(f"state contains NaN or inf: {np.asarray(xi).tolist()}")
@@ -270,7 +272,7 @@ class PredictiveController(Controller):
         it) and the control instants whole samples, nominal cycles read the reference from
         tables of its samples instead of evaluating it (same values, faster).
         """
-        start, state = self._begin_cycle(xi)
+        start, state = self._begin_cycle(xi, t)
         if state is None:
             return self._fault("state measurement contains NaN or inf", start)
         self._remember(state)  # a failure this cycle brakes from the measurement

@@ -18,7 +18,10 @@ UNITS: tuple[str, ...] = ("rad", "rad/s", "rad/s²", "rad/s³")
 class JointBounds:
     """Lower and upper bounds per joint on the joint positions and their derivatives.
 
-    An unbounded quantity is ``±inf``. Every array has shape ``(n,)`` and is copied.
+    An unbounded quantity is ``±inf``. Every array has shape ``(n,)`` and is copied. A
+    derivative's range must contain 0 and must not be ``[0, 0]`` (the joint could never move);
+    an acceleration or jerk range must extend on both sides of 0 (else the joint could never
+    come back to rest).
 
     Attributes:
         position_min, position_max: q_min, q_max [rad].
@@ -49,14 +52,10 @@ class JointBounds:
             if bad.any():
                 i = int(np.argmax(bad))
                 raise InvalidInputError(
-                    f"bounds.{name}_min[{i}] = {lo[i]} exceeds bounds.{name}_max[{i}] = {hi[i]}"
+                    f"joint {i + 1}: {name}_min = {lo[i]} exceeds {name}_max = {hi[i]}"
                 )
-            if name != "position" and ((lo > 0.0) | (hi < 0.0)).any():
-                i = int(np.argmax((lo > 0.0) | (hi < 0.0)))
-                raise InvalidInputError(
-                    f"bounds on {name} must contain 0 (to allow rest), got joint {i}: "
-                    f"[{lo[i]}, {hi[i]}]"
-                )
+            if name != "position":
+                _check_derivative(name, lo, hi)
             object.__setattr__(self, f"{name}_min", readonly(lo))
             object.__setattr__(self, f"{name}_max", readonly(hi))
 
@@ -121,6 +120,35 @@ class JointBounds:
             if bad.any():
                 i = int(np.argmax(bad))
                 raise InvalidInputError(
-                    f"initial {DERIVATIVE_NAMES[d]} of joint {i} is {value[i]} {UNITS[d]}, "
+                    f"initial {DERIVATIVE_NAMES[d]} of joint {i + 1} is {value[i]} {UNITS[d]}, "
                     f"outside its bounds [{lo[i]}, {hi[i]}]"
                 )
+
+
+def _check_derivative(name: str, lo: FloatArray, hi: FloatArray) -> None:
+    """Bounds on a derivative must contain 0 (rest) and let the joint move and come back.
+
+    ``[0, 0]`` holds the joint still for ever; an acceleration or jerk range on one side of 0
+    (``[0, a]``) lets it leave rest but never return to it.
+    """
+    if ((lo > 0.0) | (hi < 0.0)).any():
+        i = int(np.argmax((lo > 0.0) | (hi < 0.0)))
+        raise InvalidInputError(
+            f"bounds on {name} must contain 0 (to allow rest), got joint {i + 1}: "
+            f"[{lo[i]}, {hi[i]}]"
+        )
+    unit = UNITS[DERIVATIVE_NAMES.index(name)]
+    if (lo == hi).any():
+        i = int(np.argmax(lo == hi))
+        raise InvalidInputError(
+            f"joint {i + 1} can never move: its {name} bounds are [0, 0] {unit}; "
+            f"give it a positive {name} bound (inf for none), or lock the joint"
+        )
+    one_sided = (lo == 0.0) | (hi == 0.0)
+    if name != "velocity" and one_sided.any():
+        i = int(np.argmax(one_sided))
+        raise InvalidInputError(
+            f"joint {i + 1} could never come back to rest: its {name} bounds "
+            f"[{lo[i] + 0.0}, {hi[i] + 0.0}] {unit} allow one sign only; give {name}_min < 0 "
+            f"< {name}_max"
+        )

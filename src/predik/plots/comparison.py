@@ -121,7 +121,7 @@ def task_error_comparison_figure(
     """
     if not runs:
         raise InvalidInputError("runs must contain at least one run, got none")
-    fig = new_figure((9, 3.8))
+    fig = new_figure((10, 3.8))
     ax = fig.subplots()
     floor = 1e-12
     for label, kind, log in runs:
@@ -133,7 +133,8 @@ def task_error_comparison_figure(
     ax.set_xlabel("time [s]")
     ax.set_ylabel("task error ‖x_d − f(q)‖ [m]")
     ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=9, ncol=2, loc="best")
+    # Outside the axes: the curves span the whole time and error range, no corner is free.
+    ax.legend(fontsize=9, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     if title:
         ax.set_title(title, fontsize=11)
     fig.tight_layout()

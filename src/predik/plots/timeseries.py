@@ -31,15 +31,19 @@ def joint_figure(result: RunResult, scenario: Scenario, derivative: int) -> tupl
     fig = new_figure((8, 1.6 * n + 0.8))
     axes = fig.subplots(n, 1, sharex=True, squeeze=False)
     lo, hi = scenario.bounds.of(derivative)
-    label = f"{DERIVATIVE_NAMES[derivative]} [{UNITS[derivative]}]"
+    controller = result.metrics["controller"]
+    symbol = ("q", "q̇", "q̈", "q⃛")[derivative]
     for i, ax in enumerate(axes[:, 0]):
-        ax.plot(times, values[:, i], color="tab:blue", lw=1.2, label=result.metrics["controller"])
+        ax.plot(times, values[:, i], color="tab:blue", lw=1.2, label=controller)
         for bound in (lo[i], hi[i]):
             if np.isfinite(bound):
                 ax.axhline(bound, color="0.4", ls="--", lw=0.9)
-        ax.set_ylabel(f"joint {i + 1}")
+        ax.set_ylabel(f"{symbol}{i + 1} [{UNITS[derivative]}]")
         ax.grid(alpha=0.3)
-    axes[0, 0].set_title(f"{scenario.name}: joint {label}, k = {log.order} (dashed: bounds)")
+    axes[0, 0].set_title(
+        f"{scenario.name}: joint {DERIVATIVE_NAMES[derivative]}, {controller} k = {log.order} "
+        "(dashed: bounds)"
+    )
     axes[-1, 0].set_xlabel("time [s]")
     fig.tight_layout()
     return fig, axes
@@ -54,17 +58,21 @@ def task_error_figure(result: RunResult, scenario: Scenario) -> tuple[Any, Any]:
     ax.semilogy(log.time, np.maximum(error, 1e-12), color="tab:blue")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("task error [m]")
-    ax.set_title(f"{scenario.name}: end-effector position error, k = {log.order}")
+    controller = result.metrics["controller"]
+    ax.set_title(f"{scenario.name}: end-effector position error, {controller} k = {log.order}")
     ax.grid(alpha=0.3, which="both")
     fig.tight_layout()
     return fig, ax
 
 
+RUN_FIGURES = ("positions.png", "velocities.png", "accelerations.png", "task_error.png")
+"""The files :func:`save_run_figures` writes, in order."""
+
+
 def save_run_figures(result: RunResult, scenario: Scenario, folder: str | Path) -> list[Path]:
-    """Write positions.png, velocities.png, accelerations.png and task_error.png."""
-    names = ("positions.png", "velocities.png", "accelerations.png")
-    figures = [(names[d], joint_figure(result, scenario, d)[0]) for d in range(3)]
-    figures.append(("task_error.png", task_error_figure(result, scenario)[0]))
+    """Write :data:`RUN_FIGURES`: q, q̇, q̈ per joint and the task error."""
+    figures = [(RUN_FIGURES[d], joint_figure(result, scenario, d)[0]) for d in range(3)]
+    figures.append((RUN_FIGURES[3], task_error_figure(result, scenario)[0]))
     return save_figures(figures, folder)
 
 

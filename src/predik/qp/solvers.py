@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import time
 from abc import ABC, abstractmethod
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from importlib import import_module
 from typing import Any, Literal
@@ -362,18 +363,117 @@ def make_solver(name: str = "daqp", settings: dict[str, Any] | None = None) -> Q
     """Instantiate a backend by name.
 
     Raises:
-        InvalidInputError: The name is unknown.
+        InvalidInputError: The name is unknown, or a setting (:func:`check_settings`).
         ImportError: The backend's library is not installed (the ``bench`` extra has them).
     """
+    check_settings(name, settings or {})
     factory = _REGISTERED.get(name)
     if factory is None:
-        if name not in _BACKENDS:
-            raise InvalidInputError(
-                f"unknown QP solver {name!r}; available: {', '.join(available_solvers())}"
-            )
         module, attribute = _BACKENDS[name].split(":")
         factory = getattr(import_module(module), attribute)
     return factory(settings)  # type: ignore[call-arg]
+
+
+# The settings of predik's backends: name -> the Python types its value may take (an empty
+# tuple: not checked). Read from each library where it lists them, so that a new release's
+# settings are known; w_soft and rho_soft are the soft-row penalty of every backend.
+SettingTypes = dict[str, tuple[type, ...]]
+_NUMBER: tuple[type, ...] = (int, float)
+_PENALTY: SettingTypes = {"w_soft": _NUMBER, "rho_soft": _NUMBER}
+_WANTED = {
+    _NUMBER: "a number",
+    (int,): "an integer",
+    (int, bool): "an integer or true/false",
+    (bool,): "true or false",
+    (str,): "a string",
+}
+
+
+def _types_of(default: Any, integer: tuple[type, ...] = (int,)) -> tuple[type, ...]:
+    """The accepted types of a setting whose default is ``default`` (() for an enum)."""
+    if isinstance(default, bool):
+        return (bool,)
+    if isinstance(default, int):
+        return integer
+    if isinstance(default, float):
+        return _NUMBER
+    return (str,) if isinstance(default, str) else ()
+
+
+def _daqp_settings() -> SettingTypes:
+    import daqp
+
+    return {key: _types_of(value) for key, value in daqp.Model().settings.items()}
+
+
+def _osqp_settings() -> SettingTypes:
+    import osqp
+
+    solver = osqp.OSQP()
+    defaults = solver.ext.OSQPSettings()
+    solver.ext.osqp_set_default_settings(defaults)
+    names = (name for name in dir(defaults) if not name.startswith("_"))
+    # OSQP's flags (polishing, verbose, …) are integers: true and false are accepted too.
+    found = {name: _types_of(getattr(defaults, name), (int, bool)) for name in names}
+    return {**found, **_PENALTY, "warm": (bool,)}
+
+
+def _proxqp_settings() -> SettingTypes:
+    return {"eps_abs": _NUMBER, **_PENALTY, "warm": (bool,)}
+
+
+def _qpoases_settings() -> SettingTypes:
+    import casadi
+
+    kinds = {"OT_DOUBLE": _NUMBER, "OT_INT": (int,), "OT_BOOL": (bool,), "OT_STRING": (str,)}
+    found = {
+        name: kinds.get(casadi.conic_option_type("qpoases", name), ())
+        for name in casadi.conic_options("qpoases")
+    }
+    return {**found, "error_on_fail": (bool,), **_PENALTY}
+
+
+_SETTINGS: dict[str, Callable[[], SettingTypes]] = {
+    "daqp": _daqp_settings,
+    "osqp": _osqp_settings,
+    "proxqp": _proxqp_settings,
+    "qpoases": _qpoases_settings,
+}
+
+
+def check_settings(name: str, settings: Mapping[str, Any]) -> None:
+    """Refuse an unknown backend, or a setting it does not take or of the wrong type.
+
+    The settings of a backend added with :func:`register_solver`, or whose library is not
+    installed (:func:`make_solver` says so), are not checked.
+
+    Raises:
+        InvalidInputError: The message names the backend, the setting and the allowed ones.
+    """
+    if name not in _REGISTERED and name not in _BACKENDS:
+        raise InvalidInputError(
+            f"unknown QP solver {name!r}; available: {', '.join(available_solvers())}"
+        )
+    if name in _REGISTERED or not settings:
+        return
+    try:
+        known = _SETTINGS[name]()
+    except ImportError:
+        return
+    for key, value in settings.items():
+        if key not in known:
+            raise InvalidInputError(
+                f"unknown key {key!r} in solver_settings of the QP solver {name!r}; its "
+                f"settings: {', '.join(sorted(known))}"
+            )
+        types = known[key]
+        # bool is an int in Python: a flag is accepted only where the setting is one.
+        wrong = not isinstance(value, types) or (isinstance(value, bool) and bool not in types)
+        if types and (wrong or (isinstance(value, float) and math.isnan(value))):
+            raise InvalidInputError(
+                f"solver_settings.{key} of the QP solver {name!r} must be {_WANTED[types]}, "
+                f"got {value!r}"
+            )
 
 
 def solve_qp(problem: QuadraticProgram, solver: str | QPSolver = "daqp") -> FloatArray:
@@ -382,7 +482,13 @@ def solve_qp(problem: QuadraticProgram, solver: str | QPSolver = "daqp") -> Floa
     Raises:
         InfeasibleProblemError: The hard constraints admit no solution (carries the problem).
         SolverError: The backend failed otherwise.
+        InvalidInputError: ``problem`` is not a :class:`QuadraticProgram`.
     """
+    if not isinstance(problem, QuadraticProgram):
+        raise InvalidInputError(
+            f"problem must be a QuadraticProgram, got {type(problem).__name__}; build one with "
+            "QuadraticProgram.from_matrices(...)"
+        )
     backend = make_solver(solver) if isinstance(solver, str) else solver
     solution = backend.solve(problem)
     if solution.x is not None:

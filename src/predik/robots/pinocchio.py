@@ -30,7 +30,8 @@ from numpy.typing import ArrayLike
 
 from ..exceptions import InvalidInputError, RobotModelError, WorkspaceError
 from ..limits.bounds import JointBounds
-from ..validation import FloatArray, as_float_array, readonly
+from ..validation import FloatArray, as_float_array, as_number, readonly
+from .initial import EXACT, bounded_step
 from .models import GENERIC_ACCELERATION, GENERIC_JERK, model_info, model_urdf
 
 __all__ = ["PinocchioRobot", "RobotModelError"]  # RobotModelError lives in predik.exceptions
@@ -94,6 +95,8 @@ class PinocchioRobot:
                 f"urdf file {str(self.urdf)!r} does not parse as a URDF model: {error}"
             ) from error
         self.model = _reduce(full, locked_joints)
+        if self.model.nq == 0:
+            raise RobotModelError(_no_joint_left(full, self.urdf))
         self.name = name or full.name
         bad = [self.model.names[j] for j in range(1, self.model.njoints) if _nq(self.model, j) != 1]
         if bad:
@@ -115,6 +118,9 @@ class PinocchioRobot:
         self._data = self.model.createData()
         self.bounds = self._bounds(acceleration, jerk)
         self._base, self._reach = _chain_reach(self.model, self.frame_id)
+        # supports[j] lists the joints from the universe (0, excluded) to joint j.
+        parent = int(self.model.frames[self.frame_id].parentJoint)
+        self._chain = tuple(int(j) for j in self.model.supports[parent] if int(j) > 0)
 
     @classmethod
     def from_model(
@@ -227,6 +233,33 @@ class PinocchioRobot:
             rotations[i] = placement.rotation
         return positions.reshape(*lead, 3), rotations.reshape(*lead, 3, 3)
 
+    def joint_positions(self, q: FloatArray) -> FloatArray:
+        """World positions [m] of the base, the joints moving the frame and the frame.
+
+        The points along the chain, in order: the world origin (where the URDF's root link is
+        fixed), the origin of every joint that supports the end-effector frame from the root
+        outward, and the frame's origin (:meth:`position`). For a serial chain every one of the
+        n joints supports the frame; joints of other branches of a tree are left out, so that
+        consecutive points are joined by rigid links.
+
+        Args:
+            q: Configurations [rad or m], shape ``(n,)`` or ``(..., n)``.
+
+        Returns:
+            Positions of shape ``(..., m + 2, 3)``, with m the number of supporting joints
+            (m = n for a serial chain).
+        """
+        flat, lead = self._configurations(q)
+        model, data, fid = self.model, self._data, self.frame_id
+        chain = self._chain
+        out = np.zeros((flat.shape[0], len(chain) + 2, 3))  # row 0: the world origin
+        for i, qi in enumerate(flat):
+            pin.forwardKinematics(model, data, qi)
+            for row, joint in enumerate(chain, start=1):
+                out[i, row] = data.oMi[joint].translation
+            out[i, -1] = pin.updateFramePlacement(model, data, fid).translation
+        return out.reshape(*lead, len(chain) + 2, 3)
+
     def frame_jacobian(self, q: FloatArray) -> FloatArray:
         """``[J_v; J_ω]`` of the frame in ``LOCAL_WORLD_ALIGNED``, shape ``(..., 6, n)``."""
         flat, lead = self._configurations(q)
@@ -260,32 +293,77 @@ class PinocchioRobot:
         guess: ArrayLike | None = None,
         tolerance: float = 1e-10,
         max_iterations: int = 200,
+        bounds: JointBounds | None = None,
+        restarts: int = 0,
     ) -> FloatArray:
         """A configuration within the position bounds that puts the frame at a given pose.
 
-        Damped Gauss-Newton on ``[p_d - p; log(R_d Rᵀ)]`` from ``guess``, clipped to the joint
-        range at every step.
+        Damped Gauss-Newton on ``[p_d - p; log(R_d Rᵀ)]`` from ``guess``, within the joint range
+        (a joint that a step would push through a bound is held there,
+        :func:`~predik.robots.initial.bounded_step`); if that fails, from ``restarts`` seeded
+        starts spread over the range (narrow bounds can stall the steps from one start).
 
         Args:
             position: p_d [m], shape ``(3,)``.
             rotation: R_d, shape ``(3, 3)``; ``None`` for a position-only target.
             guess: Starting configuration; default the middle of the joint range.
             tolerance: Largest accepted error norm (m and rad).
-            max_iterations: Gauss-Newton steps.
+            max_iterations: Gauss-Newton steps per start.
+            bounds: The bounds whose position range is kept; default :attr:`bounds`.
+            restarts: Further starts when ``guess`` fails.
 
         Raises:
-            WorkspaceError: If the pose is not reached from ``guess``; the message names the pose.
+            WorkspaceError: If no start reaches the pose; the message names the pose and the
+                smallest remaining error.
         """
         target = as_float_array("position", position, (3,))
         R_d = None if rotation is None else as_float_array("rotation", rotation, (3, 3))
-        lo, hi = self.bounds.position_min, self.bounds.position_max
-        q = (
-            self.bounds.mid_range.copy()
+        bounds = self.bounds if bounds is None else bounds
+        lo, hi = bounds.position_min, bounds.position_max
+        first = (
+            bounds.mid_range.copy()
             if guess is None
             else as_float_array("guess", guess, (self.n_joints,))
         )
-        norm = np.inf
-        for _ in range(max_iterations):
+        # Uniform starts in the range, ±π about the first start where a joint is unbounded.
+        low, high = (
+            np.where(np.isfinite(lo), lo, first - np.pi),
+            np.where(np.isfinite(hi), hi, first + np.pi),
+        )
+        rng = np.random.default_rng(0)
+        # Aim at the pose itself; accept the closest start within the tolerance.
+        goal = min(tolerance, EXACT)
+        best, smallest = first, np.inf
+        for start in [first] + [rng.uniform(low, high) for _ in range(restarts)]:
+            q, norm = self._gauss_newton(target, R_d, start, lo, hi, max_iterations, goal)
+            if norm <= goal:
+                return q
+            if norm < smallest:
+                best, smallest = q, norm
+        if smallest <= tolerance:
+            return best
+        starts = f"from {restarts + 1} starts" if restarts else f"from the guess {first.tolist()}"
+        raise WorkspaceError(
+            f"no configuration of {self!r} within its joint range reaches the pose "
+            f"position={np.round(target, 6).tolist()}"
+            + ("" if R_d is None else f", rotation={np.round(R_d, 6).tolist()}")
+            + f" {starts} (smallest remaining error {smallest:.3g}, tolerance {tolerance:g});"
+            " widen the joint bounds, change the pose, or give the initial configuration"
+        )
+
+    def _gauss_newton(
+        self,
+        target: FloatArray,
+        R_d: FloatArray | None,
+        q: FloatArray,
+        lo: FloatArray,
+        hi: FloatArray,
+        iterations: int,
+        tolerance: float,
+    ) -> tuple[FloatArray, float]:
+        """Damped Gauss-Newton steps within ``[lo, hi]`` from q: the last q and its error norm."""
+        q = np.clip(q, lo, hi)
+        for iteration in range(iterations + 1):
             p, R = self.frame_pose(q)
             J = self.frame_jacobian(q)
             if R_d is None:
@@ -293,16 +371,10 @@ class PinocchioRobot:
             else:
                 e = np.concatenate((target - p, pin.log3(R_d @ R.T)))
             norm = float(np.linalg.norm(e))
-            if norm <= tolerance:
-                return q
-            step = np.linalg.solve(J @ J.T + 1e-10 * np.eye(J.shape[0]), e)
-            q = np.clip(q + J.T @ step, lo, hi)
-        raise WorkspaceError(
-            f"no configuration of {self!r} within its joint range reaches the pose "
-            f"position={np.round(target, 6).tolist()}"
-            + ("" if R_d is None else f", rotation={np.round(R_d, 6).tolist()}")
-            + f" from the guess {np.round(q, 4).tolist()} (remaining error {norm:.3g})"
-        )
+            if norm <= tolerance or iteration == iterations:
+                break
+            q = np.clip(q + bounded_step(J, e, q, lo, hi, damping=1e-10), lo, hi)
+        return q, norm
 
 
 def _nq(model: Any, joint: int) -> int:
@@ -321,7 +393,8 @@ def _reduce(model: Any, locked: Sequence[str] | Mapping[str, float]) -> Any:
     reference = np.clip(pin.neutral(model), model.lowerPositionLimit, model.upperPositionLimit)
     ids = []
     for name, value in positions.items():
-        if not model.existJointName(name):
+        # "universe" (joint 0) is the world, not a joint one can lock.
+        if not isinstance(name, str) or not model.existJointName(name) or name == "universe":
             names = [model.names[j] for j in range(1, model.njoints)]
             raise RobotModelError(
                 f"locked joint {name!r} is not in the model; available joints: {', '.join(names)}"
@@ -330,8 +403,34 @@ def _reduce(model: Any, locked: Sequence[str] | Mapping[str, float]) -> Any:
         ids.append(joint)
         if value is not None:
             start, width = model.idx_qs[joint], model.nqs[joint]
-            reference[start : start + width] = float(value)
+            reference[start : start + width] = _locked_position(model, name, value, start)
     return pin.buildReducedModel(model, ids, reference)
+
+
+def _locked_position(model: Any, name: str, value: Any, start: int) -> float:
+    """The position [rad or m] a joint is locked at: a number within its range."""
+    position = as_number(f"locked_joints.{name}", value)
+    lo, hi = float(model.lowerPositionLimit[start]), float(model.upperPositionLimit[start])
+    if not lo <= position <= hi:
+        raise InvalidInputError(
+            f"locked_joints.{name} = {position!r} lies outside the joint's range [{lo}, {hi}]; "
+            "lock it within its range"
+        )
+    return position
+
+
+def _no_joint_left(full: Any, urdf: Path) -> str:
+    """Why a reduced model has no joint left: the URDF has none, or every one is locked."""
+    names = [full.names[j] for j in range(1, full.njoints)]
+    if not names:
+        return (
+            f"no movable joint left: {str(urdf)!r} has no revolute or prismatic joint (only "
+            "fixed ones), so there is nothing to control; give a URDF with movable joints"
+        )
+    return (
+        f"no movable joint left: locked_joints locks every joint of {str(urdf)!r} "
+        f"({', '.join(names)}); leave at least one joint free"
+    )
 
 
 def _symmetric(name: str, value: ArrayLike, n: int) -> FloatArray:
@@ -342,7 +441,10 @@ def _symmetric(name: str, value: ArrayLike, n: int) -> FloatArray:
     array = as_float_array(name, array, (n,), allow_inf=True)
     if (array <= 0.0).any():
         i = int(np.argmax(array <= 0.0))
-        raise InvalidInputError(f"{name} bounds must be positive, got {name}[{i}] = {array[i]!r}")
+        raise InvalidInputError(
+            f"{name} bounds must be positive, got {float(array[i])!r} for joint {i + 1}"
+            + (" (a joint that can never move)" if array[i] == 0.0 else "")
+        )
     return array
 
 

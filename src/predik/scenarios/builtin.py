@@ -110,6 +110,7 @@ def paper_planar4() -> Scenario:
         q0=q0,
         tuning=tuning,
         predictive=PredictiveConfig.from_tuning(tuning, order=2),
+        paper_claims=True,
     )
 
 

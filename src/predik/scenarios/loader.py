@@ -1,10 +1,14 @@
 """Scenario files (TOML): the format of README.md "Scenario files", read into a Scenario.
 
 Sections: ``[robot]`` and ``[task]`` are required; ``[bounds]``, ``[initial]``,
-``[controller]`` and ``[options]`` are optional, every key having a default. Unknown keys are
-an error that names the key. The robot and task types are the tables :data:`_ROBOT_TYPES` and
-:data:`_TASK_TYPES` at the end of this module (``"urdf"`` and ``"pose"`` with the [robots]
-extra); users add their own with :func:`register_robot_type` / :func:`register_task_type`.
+``[controller]`` and ``[options]`` are optional, every key having a default. Every key and value
+is checked when the file is loaded, those of ``[options.*]`` and ``solver_settings`` included:
+an unknown key, a value of the wrong type (``true`` or ``"1"`` where a number belongs) or a
+meaningless one (a joint that can never move) is a :class:`~predik.exceptions.ScenarioError`
+whose message starts with the section (``"[task] radius must be …"``). The robot and task types
+are the tables :data:`_ROBOT_TYPES` and :data:`_TASK_TYPES` at the end of this module
+(``"urdf"`` and ``"pose"`` with the [robots] extra); users add their own with
+:func:`register_robot_type` / :func:`register_task_type`.
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from ..costs.base import Cost
 from ..costs.terms import MinimumEffort
 from ..exceptions import InvalidInputError, PredikError, ScenarioError
 from ..limits.bounds import DERIVATIVE_NAMES, JointBounds
+from ..qp.solvers import check_settings
 from ..robots.base import Robot
 from ..robots.initial import closest_configuration
 from ..robots.planar import PlanarArm
@@ -30,10 +35,20 @@ from ..tasks.reference import CartesianReference
 from ..tasks.task import PositionTask, Task
 from ..tasks.timing import Quintic, TimingLaw, Trapezoidal
 from ..timegrid import TimeGrid
-from ..validation import as_float_array
+from ..validation import (
+    as_flag,
+    as_float_array,
+    as_integer,
+    as_number,
+    as_table,
+    as_text,
+    located,
+)
+from .baselines import OPTION_KINDS as _OPTION_KINDS
+from .baselines import check_options
 from .builtin import builtin_scenarios, get_builtin
 from .lazy import names, resolve
-from .scenario import Scenario
+from .scenario import _REGISTERED_CONTROLLERS, Scenario
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -48,7 +63,17 @@ TaskBuilder = Callable[[Table, Robot], Task]
 _REGISTERED_ROBOT_TYPES: dict[str, RobotBuilder] = {}
 _REGISTERED_TASK_TYPES: dict[str, TaskBuilder] = {}
 
-_SECTIONS = ("name", "description", "robot", "task", "bounds", "initial", "controller", "options")
+_SECTIONS = (
+    "name",
+    "description",
+    "paper_claims",
+    "robot",
+    "task",
+    "bounds",
+    "initial",
+    "controller",
+    "options",
+)
 
 
 def register_robot_type(name: str, builder: RobotBuilder) -> None:
@@ -87,52 +112,64 @@ def require(table: Mapping[str, Any], key: str, where: str) -> Any:
     return table[key]
 
 
-def number(table: Mapping[str, Any], key: str, where: str, default: float | None = None) -> float:
-    """``table[key]`` as a float; a bool, a string or a missing required key is an error."""
+def _typed(
+    check: Callable[[str, Any], Any], table: Mapping[str, Any], key: str, where: str, default: Any
+) -> Any:
+    """``check(name, table[key])`` (``default`` when missing: None means required)."""
     value = table.get(key, default)
     if value is None:
         raise ScenarioError(f"{where} needs the key {key!r}")
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise ScenarioError(f"{key} in {where} must be a number, got {value!r}")
-    return float(value)
+    with located(where):
+        return check(key, value)
+
+
+def number(table: Mapping[str, Any], key: str, where: str, default: float | None = None) -> float:
+    """``table[key]`` as a float; a bool, a string or a missing required key is an error."""
+    return float(_typed(as_number, table, key, where, default))
 
 
 def integer(table: Mapping[str, Any], key: str, where: str, default: int | None = None) -> int:
     """``table[key]`` as an int; a float (2.9), a bool or a string is an error."""
-    value = table.get(key, default)
-    if value is None:
-        raise ScenarioError(f"{where} needs the key {key!r}")
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ScenarioError(f"{key} in {where} must be an integer, got {value!r}")
-    return value
+    return int(_typed(as_integer, table, key, where, default))
 
 
 def flag(table: Mapping[str, Any], key: str, where: str, default: bool) -> bool:
     """``table[key]`` as a bool (true / false only)."""
-    value = table.get(key, default)
-    if not isinstance(value, bool):
-        raise ScenarioError(f"{key} in {where} must be true or false, got {value!r}")
-    return value
+    return bool(_typed(as_flag, table, key, where, default))
 
 
-def text(table: Mapping[str, Any], key: str, where: str, default: str) -> str:
+def text(table: Mapping[str, Any], key: str, where: str, default: str | None = None) -> str:
     """``table[key]`` as a string."""
-    value = table.get(key, default)
-    if not isinstance(value, str):
-        raise ScenarioError(f"{key} in {where} must be a string, got {value!r}")
-    return value
+    return str(_typed(as_text, table, key, where, default))
 
 
-def per_joint(value: Any, n: int, name: str) -> np.ndarray:
-    """A scalar (for every joint) or a list of n numbers; ±inf allowed."""
+def per_joint(value: Any, n: int, name: str, positive: bool = False) -> np.ndarray:
+    """A scalar (for every joint) or a list of n numbers; ±inf allowed.
+
+    Args:
+        value: The TOML value.
+        n: Number of joints.
+        name: ``"[section] key"``, for messages.
+        positive: Refuse a value below 0 (a symmetric bound ±value: a negative one would
+            read as min > max; 0 is refused by :class:`JointBounds`, naming the joint that can
+            never move).
+    """
     if isinstance(value, bool | str):
         raise ScenarioError(f"{name} must be a number or a list of {n} numbers, got {value!r}")
-    if isinstance(value, int | float):
-        return np.full(n, float(value))
     try:
-        return as_float_array(name, value, (n,), allow_inf=True)
+        limits = as_float_array(name, value, allow_inf=True)
+        if limits.ndim == 0:
+            limits = np.full(n, float(limits))
+        limits = as_float_array(name, limits, (n,), allow_inf=True)
     except InvalidInputError as error:
         raise ScenarioError(f"{error} (one value per joint, or a single number)") from error
+    if positive and (limits < 0.0).any():
+        i = int(np.argmax(limits < 0.0))
+        raise ScenarioError(
+            f"{name} must not be negative (it bounds to ± the value), got {limits[i]} for "
+            f"joint {i + 1}; give the size of the bound"
+        )
+    return limits
 
 
 def load_scenario(name_or_path: str | FilePath) -> Scenario:
@@ -144,47 +181,86 @@ def load_scenario(name_or_path: str | FilePath) -> Scenario:
     Raises:
         ScenarioError: Unknown name, missing or unreadable file, malformed content.
     """
-    text = str(name_or_path)
-    if text in builtin_scenarios():
-        return get_builtin(text)
-    path = FilePath(text)
+    given = str(name_or_path)
+    if given in builtin_scenarios():
+        return get_builtin(given)
+    path = FilePath(given)
     if path.suffix != ".toml" and not path.exists():
-        return get_builtin(text)  # raises with the list of built-ins
-    if not path.is_file():
-        raise ScenarioError(f"scenario file {text!r} does not exist")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as error:
-        raise ScenarioError(f"cannot read scenario file {text!r}: {error}") from error
+        return get_builtin(given)  # raises with the list of built-ins
+    data = _parse(path)
+    if not data:
+        raise ScenarioError(
+            f"scenario file {given!r} is empty; a scenario needs a [robot] and a [task] table "
+            "(docs/scenarios.md)"
+        )
     return scenario_from_dict(data, default_name=path.stem, base_dir=path.parent)
+
+
+def _parse(path: FilePath) -> Table:
+    """The tables of a scenario file (a UTF-8 byte-order mark is dropped)."""
+    name = str(path)
+    if path.is_dir():
+        raise ScenarioError(f"{name!r} is a directory, not a scenario file; give a .toml file")
+    if not path.exists():
+        raise ScenarioError(f"scenario file {name!r} does not exist")
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8-sig"))
+    except UnicodeDecodeError as error:
+        raise ScenarioError(
+            f"scenario file {name!r} is not UTF-8 text (byte {error.object[error.start]:#04x} "
+            f"at offset {error.start}); a scenario file is a TOML text file"
+        ) from error
+    except (OSError, tomllib.TOMLDecodeError) as error:
+        raise ScenarioError(f"cannot read scenario file {name!r}: {error}") from error
 
 
 def scenario_from_dict(
     data: Mapping[str, Any], default_name: str = "scenario", base_dir: FilePath | None = None
 ) -> Scenario:
-    """Build a scenario from the parsed TOML tables (see README.md for the format)."""
+    """Build a scenario from the parsed TOML tables (docs/scenarios.md for the format).
+
+    Every key and value is checked here, those of ``[options.*]`` and ``solver_settings``
+    included, so that a file that loads runs with every controller kind.
+    """
     check_keys(data, _SECTIONS, "the scenario file")
+    top = "the scenario file's"
     try:
         robot_table = dict(_table(data, "robot", required=True))
         if base_dir is not None:
             robot_table.setdefault("base_dir", str(base_dir))
-        robot, default_bounds = _build_robot(robot_table)
-        bounds = _build_bounds(_table(data, "bounds"), robot.n_joints, default_bounds)
-        task = _build_task(_table(data, "task", required=True), robot)
-        task.check_workspace()
-        tuning, predictive = _build_controller(_table(data, "controller"), robot.n_joints)
-        q0 = _initial_configuration(_table(data, "initial"), robot, task, bounds)
-        return Scenario(
-            name=str(data.get("name", default_name)),
-            description=str(data.get("description", "")),
+        with located("[robot]"):
+            robot, default_bounds = _build_robot(robot_table)
+        with located("[bounds]"):
+            bounds = _build_bounds(_table(data, "bounds"), robot.n_joints, default_bounds)
+        with located("[task]"):
+            task = _build_task(_table(data, "task", required=True), robot)
+            task.check_workspace()
+        controller = _table(data, "controller")
+        with located("[controller]"):
+            tuning, predictive = _build_controller(controller, robot.n_joints)
+        _check_duration(task, tuning)
+        with located("[initial]"):
+            q0 = _initial_configuration(_table(data, "initial"), robot, task, bounds, tuning)
+        # A real robot's reflexes bound its acceleration: k = 1 bounds the command's rate on
+        # URDF robots unless the file says otherwise (the paper's planar formulation does not).
+        rate_limit = flag(
+            controller, "velocity_rate_limit", "[controller]", robot_table.get("type") == "urdf"
+        )
+        scenario = Scenario(
+            name=text(data, "name", top, default_name),
+            description=text(data, "description", top, ""),
             robot=robot,
             task=task,
             bounds=bounds,
             q0=q0,
             tuning=tuning,
             predictive=predictive,
-            options=dict(_table(data, "options")),
+            options=_option_tables(_table(data, "options")),
+            velocity_rate_limit=rate_limit,
+            paper_claims=flag(data, "paper_claims", top, False),
         )
+        check_options(scenario)
+        return scenario
     except ScenarioError:
         raise
     except PredikError as error:
@@ -198,12 +274,45 @@ def _table(data: Mapping[str, Any], key: str, required: bool = False) -> Table:
             raise ScenarioError(f"the scenario file needs a [{key}] table")
         return {}
     if not isinstance(value, dict):
-        raise ScenarioError(f"[{key}] must be a table, got {type(value).__name__}")
+        raise ScenarioError(f"[{key}] must be a table, got {value!r}")
     return value
 
 
+def _check_duration(task: Task, tuning: Tuning) -> None:
+    """Refuse a task over before the first cycle ends: no controller could follow it."""
+    if task.duration < tuning.sample_time:
+        raise ScenarioError(
+            f"[task] duration = {task.duration!r} s is shorter than [controller] sample_time = "
+            f"{tuning.sample_time!r} s: the task would be over before the first cycle ends; "
+            "lengthen the duration or shorten the sample time"
+        )
+
+
+def _option_tables(options: Table) -> Table:
+    """``[options]``: one table per controller kind that reads options.
+
+    predik's kinds with options (:data:`predik.scenarios.baselines.OPTION_KINDS`) are checked
+    by building them (:func:`~predik.scenarios.baselines.check_options`); the tables of the
+    kinds users register are theirs to check.
+    """
+    readers = (*_OPTION_KINDS, *_REGISTERED_CONTROLLERS)
+    for kind, table in options.items():
+        if not isinstance(table, dict):
+            raise ScenarioError(
+                f"[options] {kind} must be a table ([options.{kind}]) of the settings of the "
+                f"controller {kind!r}, got {table!r}"
+            )
+        if kind not in readers:
+            raise ScenarioError(
+                f"[options.{kind}] is read by no controller; the tables allowed: "
+                f"{', '.join(f'[options.{name}]' for name in readers)} (the predictive "
+                "controller's settings are the [controller] keys)"
+            )
+    return dict(options)
+
+
 def _build_robot(table: Table) -> tuple[Robot, JointBounds | None]:
-    kind = str(table.get("type", "planar"))
+    kind = text(table, "type", "[robot]", "planar")
     entry = _REGISTERED_ROBOT_TYPES.get(kind) or _ROBOT_TYPES.get(kind)
     if entry is None:
         available = sorted(names(_ROBOT_TYPES, _REGISTERED_ROBOT_TYPES))
@@ -237,7 +346,7 @@ def _build_bounds(table: Table, n: int, defaults: JointBounds | None) -> JointBo
         if name in table:
             if f"{name}_min" in table or f"{name}_max" in table:
                 raise ScenarioError(f"[bounds] gives {name!r} together with {name}_min/_max")
-            limit = per_joint(table[name], n, f"[bounds] {name}")
+            limit = per_joint(table[name], n, f"[bounds] {name}", positive=True)
             lo, hi = -limit, limit
         if f"{name}_min" in table:
             lo = per_joint(table[f"{name}_min"], n, f"[bounds] {name}_min")
@@ -257,19 +366,20 @@ _TIMING_KEYS = ("timing", "duration", "acceleration_time")
 
 def build_path(table: Table, where: str = "[task]") -> Path:
     """The path of a task table: ``path = "circle" | "line" | "waypoints"`` and its keys."""
-    kind = str(table.get("path", "circle"))
-    if kind not in _PATH_KEYS:
-        raise ScenarioError(f"unknown path {kind!r} in {where}; available: {', '.join(_PATH_KEYS)}")
-    args = {key: table[key] for key in _PATH_KEYS[kind] if key in table}
+    kind = _path_kind(table, where)
     if kind == "circle":
-        return Circle(
-            require(table, "center", where),
-            require(table, "radius", where),
-            **{k: v for k, v in args.items() if k not in ("center", "radius")},
-        )
+        options = {key: table[key] for key in ("start_angle", "turns", "basis") if key in table}
+        return Circle(require(table, "center", where), require(table, "radius", where), **options)
     if kind == "line":
         return Line(require(table, "start", where), require(table, "end", where))
     return Waypoints(require(table, "points", where))
+
+
+def _path_kind(table: Table, where: str) -> str:
+    kind = text(table, "path", where, "circle")
+    if kind not in _PATH_KEYS:
+        raise ScenarioError(f"unknown path {kind!r} in {where}; available: {', '.join(_PATH_KEYS)}")
+    return kind
 
 
 def build_timing(table: Table, where: str = "[task]") -> TimingLaw:
@@ -280,19 +390,20 @@ def build_timing(table: Table, where: str = "[task]") -> TimingLaw:
         return Trapezoidal(duration, number(table, "acceleration_time", where, duration / 6.0))
     if kind == "quintic":
         if "acceleration_time" in table:
-            raise ScenarioError(f"acceleration_time in {where} applies to 'trapezoidal' only")
+            raise ScenarioError(
+                f"{where} acceleration_time applies to timing = 'trapezoidal' only; remove it"
+            )
         return Quintic(duration)
     raise ScenarioError(f"unknown timing {kind!r} in {where}; available: trapezoidal, quintic")
 
 
-def path_keys(table: Table) -> tuple[str, ...]:
+def path_keys(table: Table, where: str = "[task]") -> tuple[str, ...]:
     """Keys a task table may hold for its path and timing law."""
-    kind = str(table.get("path", "circle"))
-    return ("path", *_PATH_KEYS.get(kind, ()), *_TIMING_KEYS)
+    return ("path", *_PATH_KEYS[_path_kind(table, where)], *_TIMING_KEYS)
 
 
 def _build_task(table: Table, robot: Robot) -> Task:
-    kind = str(table.get("type", "position"))
+    kind = text(table, "type", "[task]", "position")
     entry = _REGISTERED_TASK_TYPES.get(kind) or _TASK_TYPES.get(kind)
     if entry is None:
         available = sorted(names(_TASK_TYPES, _REGISTERED_TASK_TYPES))
@@ -327,19 +438,21 @@ _CONTROLLER_KEYS = (
     "cost",
     "input_weight",
     "range_weight",
+    "range_reference",
+    "velocity_rate_limit",
     *_SHARED,
     *_PASSED_THROUGH,
 )
-_GRID_KEYS = (
-    "step_starts",
-    "control_ends",
-    "prediction_times",
-    "n_control",
-    "n_prediction",
-    "prediction_horizon",
-    "control_horizon",
-    "factor",
-)
+# The tables of `grid`: the key that names a form, and the keys of that form.
+_GRID_FORMS: dict[str, tuple[str, ...]] = {
+    "factor": ("n_control", "factor"),
+    "step_starts": ("step_starts", "prediction_times"),
+    "control_ends": ("control_ends", "prediction_times"),
+    "n_prediction": ("n_control", "n_prediction", "prediction_horizon", "control_horizon"),
+}
+
+
+_GRID_LISTS = {"step_starts", "control_ends", "prediction_times"}  # the keys holding times [s]
 
 
 def _build_grid(value: Any, sample_time: float, tail: Any) -> TimeGrid:
@@ -351,21 +464,30 @@ def _build_grid(value: Any, sample_time: float, tail: Any) -> TimeGrid:
         raise ScenarioError(
             f"[controller] grid must be 'table1', 'doubling' or a table, got {value!r}"
         )
-    check_keys(value, _GRID_KEYS, "[controller.grid]")
     where = "[controller.grid]"
-    if "factor" in value:
+    form = next((key for key in _GRID_FORMS if key in value), None)
+    if form is None:
+        shown = "; ".join(" + ".join(keys) for keys in _GRID_FORMS.values())
+        raise ScenarioError(f"{where} must give the keys of one grid form: {shown}; got {value!r}")
+    # A key of another form would be silently ignored: refuse it.
+    check_keys(value, _GRID_FORMS[form], f"{where} (the form with {form!r})")
+    with located(where):
+        return _grid_of_form(form, value, sample_time, tail)
+
+
+def _grid_of_form(form: str, value: Table, sample_time: float, tail: Any) -> TimeGrid:
+    where = "[controller.grid]"
+    for key in _GRID_LISTS & value.keys():  # a bad list is named before a missing key
+        as_float_array(key, value[key])
+    if form == "factor":
         n_control = integer(value, "n_control", where)
         return TimeGrid.growing(sample_time, n_control, number(value, "factor", where), tail)
-    if "prediction_times" in value:
-        if "step_starts" in value:
-            return TimeGrid.from_step_starts(
-                value["step_starts"], value["prediction_times"], sample_time, tail
-            )
+    if form == "step_starts":
+        times = require(value, "prediction_times", where)
+        return TimeGrid.from_step_starts(value["step_starts"], times, sample_time, tail)
+    if form == "control_ends":
         return TimeGrid(
-            sample_time,
-            require(value, "control_ends", "[controller.grid]"),
-            value["prediction_times"],
-            tail,
+            sample_time, value["control_ends"], require(value, "prediction_times", where), tail
         )
     return TimeGrid.geometric(
         sample_time,
@@ -384,11 +506,13 @@ def _build_cost(table: Table, tuning: Tuning) -> Cost | None:
     if name == "joint-range":
         return None
     if name == "minimum-effort":
-        for key in ("input_weight", "range_weight"):
+        for key in ("input_weight", "range_weight", "range_reference"):
             if key in table:
-                raise ScenarioError(f"{key} in {where} applies to cost = 'joint-range' only")
+                raise ScenarioError(
+                    f"{where} {key} applies to cost = 'joint-range' only; remove it"
+                )
         return MinimumEffort()
-    raise ScenarioError(f"unknown cost {name!r}; available: joint-range, minimum-effort")
+    raise ScenarioError(f"{where} unknown cost {name!r}; available: joint-range, minimum-effort")
 
 
 _PARSERS: dict[str, Callable[[Table, str, str], Any]] = {
@@ -397,7 +521,7 @@ _PARSERS: dict[str, Callable[[Table, str, str], Any]] = {
     "rate_limit": lambda t, k, w: flag(t, k, w, False),
     "soft_beyond_control_horizon": lambda t, k, w: flag(t, k, w, True),
     "solver": lambda t, k, w: text(t, k, w, "daqp"),
-    "solver_settings": lambda t, k, w: dict(_table(t, k)),
+    "solver_settings": lambda t, k, w: dict(_typed(as_table, t, k, w, None)),
     "start_tolerance": lambda t, k, w: number(t, k, w),
     "task_penalty": lambda t, k, w: number(t, k, w),
 }
@@ -413,9 +537,13 @@ def _build_controller(table: Table, n: int) -> tuple[Tuning, PredictiveConfig]:
         sample_time=sample_time,
         input_weight=number(table, "input_weight", where, 5e-3),
         range_weight=table.get("range_weight"),
+        range_reference=table.get("range_reference"),
         **{key: _PARSERS[key](table, key, where) for key in _SHARED if key in table},
     )
-    tuning.weight_matrix(n)  # W has the arm's shape
+    tuning.weight_matrix(n)  # W and q̄ have the arm's shape
+    if tuning.range_reference is not None:
+        as_float_array("range_reference", tuning.range_reference, (n,))
+    check_settings(tuning.solver, tuning.solver_settings)
     options = {key: _PARSERS[key](table, key, where) for key in _PASSED_THROUGH if key in table}
     predictive = PredictiveConfig.from_tuning(
         tuning,
@@ -428,23 +556,27 @@ def _build_controller(table: Table, n: int) -> tuple[Tuning, PredictiveConfig]:
 
 
 def _initial_configuration(
-    table: Table, robot: Robot, task: Task, bounds: JointBounds
+    table: Table, robot: Robot, task: Task, bounds: JointBounds, tuning: Tuning
 ) -> np.ndarray:
+    """``[initial] q`` (within the position bounds), or the one found on the task's start.
+
+    The search accepts a configuration within the controllers' ``start_tolerance`` of the start:
+    the start check they make (:func:`~predik.tasks.task.check_initial_error`).
+    """
     check_keys(table, ("q",), "[initial]")
     if "q" in table:
-        try:
-            return as_float_array("[initial] q", table["q"], (robot.n_joints,))
-        except InvalidInputError as error:
-            raise ScenarioError(str(error)) from error
+        q = as_float_array("q", table["q"], (robot.n_joints,))
+        bounds.check_state(q, 1)
+        return q
     finder = getattr(task, "initial_configuration", None)
     if callable(finder):
-        return np.asarray(finder(bounds), dtype=float)
+        return np.asarray(finder(bounds, tuning.start_tolerance), dtype=float)
     if isinstance(task, PositionTask):
         start = task.reference.evaluate(0.0)[0]
         if len(task.position_rows) != robot.position_dim:
             raise ScenarioError("[initial] q is required when the task selects axes")
-        return closest_configuration(robot, start, bounds)
-    raise InvalidInputError("[initial] q is required for this task type")
+        return closest_configuration(robot, start, bounds, tolerance=tuning.start_tolerance)
+    raise ScenarioError("[initial] q is required for this task type")
 
 
 # name: builder, or "module:function" of the [robots] extra, imported on first use

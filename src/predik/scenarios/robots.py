@@ -28,7 +28,12 @@ from ..limits.bounds import JointBounds
 from ..robots.base import Robot
 from ..robots.models import model_info
 from ..robots.pinocchio import PinocchioRobot
-from ..tasks.orientation import FixedOrientation, OrientationReference, SlerpOrientation
+from ..tasks.orientation import (
+    FixedOrientation,
+    OrientationReference,
+    SlerpOrientation,
+    as_rotation,
+)
 from ..tasks.paths import Circle, Line
 from ..tasks.pose import PoseTask
 from ..tasks.reference import CartesianReference
@@ -36,7 +41,7 @@ from ..tasks.task import PositionTask, Task, check_initial_error
 from ..tasks.timing import Trapezoidal
 from ..timegrid import TimeGrid
 from ..validation import FloatArray, as_float_array
-from .loader import build_path, build_timing, check_keys, path_keys
+from .loader import build_path, build_timing, check_keys, path_keys, text
 from .scenario import Scenario
 
 PANDA_CIRCLE_RADIUS = 0.15  # [m]
@@ -82,6 +87,7 @@ def panda_circle() -> Scenario:
         predictive=PredictiveConfig.from_tuning(
             tuning, order=2, grid=TimeGrid.growing(1e-3, n_control=4, factor=8.0)
         ),
+        velocity_rate_limit=True,
     )
 
 
@@ -110,6 +116,7 @@ def ur5_line() -> Scenario:
         q0=q0,
         tuning=tuning,
         predictive=PredictiveConfig.from_tuning(tuning, order=2),
+        velocity_rate_limit=True,
     )
 
 
@@ -129,34 +136,40 @@ def urdf_robot(table: dict[str, Any]) -> tuple[Robot, JointBounds | None]:
     check_keys(table, _URDF_KEYS, where)
     if ("model" in table) == ("urdf" in table):
         raise ScenarioError(f"{where} needs exactly one of the keys 'model' and 'urdf'")
-    locked = table.get("locked_joints")
-    if locked is not None and not isinstance(locked, list | dict):
-        raise ScenarioError(
-            f"locked_joints in {where} must be a list of names or a table name = position, "
-            f"got {locked!r}"
-        )
+    locked = _locked_joints(table.get("locked_joints"), where)
+    end_effector = table.get("end_effector")
+    if end_effector is not None:
+        end_effector = text(table, "end_effector", "[robot]")
     if "model" in table:
         robot = PinocchioRobot.from_model(
-            str(table["model"]),
-            table.get("end_effector"),
+            text(table, "model", "[robot]"),
+            end_effector,
             locked,
             table.get("acceleration"),
             table.get("jerk"),
         )
     else:
-        if "end_effector" not in table:
+        if end_effector is None:
             raise ScenarioError(f"{where} with 'urdf' needs the key 'end_effector'")
-        path = FilePath(str(table["urdf"]))
+        path = FilePath(text(table, "urdf", "[robot]"))
         if not path.is_absolute() and "base_dir" in table:
             path = FilePath(str(table["base_dir"])) / path
         robot = PinocchioRobot(
-            path,
-            str(table["end_effector"]),
-            locked or (),
-            table.get("acceleration"),
-            table.get("jerk"),
+            path, end_effector, locked or (), table.get("acceleration"), table.get("jerk")
         )
     return robot, robot.bounds
+
+
+def _locked_joints(value: Any, where: str) -> list[str] | dict[str, Any] | None:
+    """``locked_joints``: a list of joint names or a table name = position [rad or m]."""
+    if value is None:
+        return None
+    if not isinstance(value, list | dict) or not all(isinstance(name, str) for name in value):
+        raise ScenarioError(
+            f"{where} locked_joints must be a list of joint names or a table name = position, "
+            f"got {value!r}"
+        )
+    return value
 
 
 _POSE_KEYS = ("axes", "rotation_axes", "orientation", "rpy", "orientation_end", "rpy_end")
@@ -167,7 +180,7 @@ def _rotation(table: dict[str, Any], matrix_key: str, rpy_key: str) -> FloatArra
     if matrix_key in table and rpy_key in table:
         raise ScenarioError(f"[task] gives both {matrix_key!r} and {rpy_key!r}")
     if matrix_key in table:
-        return as_float_array(matrix_key, table[matrix_key], (3, 3))
+        return as_rotation(matrix_key, table[matrix_key])
     if rpy_key in table:
         rpy = as_float_array(rpy_key, table[rpy_key], (3,))
         return np.asarray(pin.rpy.rpyToMatrix(rpy), dtype=float)
@@ -204,15 +217,25 @@ class _PoseTaskWithStart(PoseTask):
 
     robot: PinocchioRobot
 
-    def initial_configuration(self, bounds: JointBounds) -> FloatArray:
-        """Inverse kinematics of the start pose from the middle of the joint range.
+    def initial_configuration(self, bounds: JointBounds, tolerance: float) -> FloatArray:
+        """Inverse kinematics of the start pose within ``bounds``, first from mid-range.
+
+        Args:
+            bounds: The scenario's bounds (narrower than the URDF's, maybe).
+            tolerance: Largest accepted pose error (m and rad alike): the controllers'
+                ``start_tolerance``.
 
         Raises:
             WorkspaceError: If the start pose is not reached; the message names the pose.
         """
         p0 = self.position.evaluate(0.0)[0]
         R0 = self.orientation.evaluate(0.0)[0]
-        return self.robot.inverse_kinematics(p0, R0, bounds.mid_range)
+        return self.robot.inverse_kinematics(
+            p0, R0, bounds.mid_range, tolerance, bounds=bounds, restarts=_IK_RESTARTS
+        )
+
+
+_IK_RESTARTS = 20  # further starts of the start pose's inverse kinematics after mid-range
 
 
 # --- the pink baseline --------------------------------------------------------------------

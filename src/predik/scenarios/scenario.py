@@ -87,6 +87,12 @@ class Scenario:
             :meth:`PredictiveConfig.from_tuning` of ``tuning``: its shared fields must agree
             with ``tuning``.
         options: Extra settings for other controller kinds (e.g. local-QP parameters).
+        velocity_rate_limit: k = 1 only: the predictive controller and the local QP also bound
+            the rate of their velocity command by the acceleration bounds (``rate_limit``), as
+            a real robot's reflexes require; on by default for URDF robots, off for the
+            paper's planar arm, whose formulation (3) bounds velocity only.
+        paper_claims: Whether ``predik compare`` measures the paper's claims (Section 4) on
+            this scenario: true for the paper's experiment, and for files that ask for it.
     """
 
     name: str
@@ -98,6 +104,8 @@ class Scenario:
     tuning: Tuning
     predictive: PredictiveConfig
     options: dict[str, Any] = field(default_factory=dict)
+    velocity_rate_limit: bool = False
+    paper_claims: bool = False
 
     def __post_init__(self) -> None:
         if self.predictive.grid.sample_time != self.tuning.sample_time:
@@ -128,6 +136,11 @@ class Scenario:
     def order(self) -> int:
         """Default integrator order k."""
         return self.predictive.order
+
+    @property
+    def range_reference(self) -> FloatArray:
+        """q̄ of the joint-range objective [rad], ``(n,)``: the tuning's, or the mid-range."""
+        return self.tuning.reference(self.bounds.mid_range)
 
     def initial_state(self, order: int | None = None) -> FloatArray:
         """ξ0 = [q0, 0, …] (at rest), joint-major, shape ``(n k,)``."""
@@ -163,8 +176,14 @@ class Scenario:
 
 
 def make_predictive(scenario: Scenario, order: int | None) -> Controller:
-    """The predictive controller of the scenario, at ``order`` (default: the scenario's)."""
-    config = replace(scenario.predictive, order=scenario.order if order is None else order)
+    """The predictive controller of the scenario, at ``order`` (default: the scenario's).
+
+    At k = 1 the scenario's ``velocity_rate_limit`` turns ``rate_limit`` on.
+    """
+    order = scenario.order if order is None else order
+    config = replace(scenario.predictive, order=order)
+    if order == 1 and scenario.velocity_rate_limit:
+        config = replace(config, rate_limit=True)
     return PredictiveController(scenario.task, scenario.bounds, config)
 
 

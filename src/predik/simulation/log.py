@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, fields
 from os import PathLike
+from pathlib import Path
 
 import numpy as np
 
@@ -46,6 +47,13 @@ class RunLog:
     order: int
     sample_time: float
     cycles_done: int = 0
+
+    @staticmethod
+    def nbytes_for(cycles: int, n_joints: int, order: int) -> int:
+        """Bytes of the arrays :meth:`allocate` makes for ``cycles`` cycles."""
+        per_sample = 8 * (2 + n_joints * order)  # time, task_time and state have N + 1 rows
+        per_cycle = 8 * (n_joints + 4) + 1 + 4 + 2  # command, times, scaling; level, counts
+        return (cycles + 1) * per_sample + cycles * per_cycle
 
     @classmethod
     def allocate(cls, cycles: int, n_joints: int, order: int, sample_time: float) -> RunLog:
@@ -92,9 +100,16 @@ class RunLog:
         """Joint positions per sample, ``(N + 1, n)``."""
         return self.state[:, :, 0]
 
-    def save(self, path: str | PathLike[str]) -> None:
-        """Write every field to a compressed ``.npz`` file."""
-        np.savez_compressed(path, **{f.name: getattr(self, f.name) for f in fields(self)})
+    def save(self, path: str | PathLike[str]) -> Path:
+        """Write every field to a compressed ``.npz`` archive at exactly ``path``.
+
+        Returns:
+            The path written (NumPy's own ``savez`` would append ``.npz`` to another suffix).
+        """
+        target = Path(path)
+        with target.open("wb") as file:
+            np.savez_compressed(file, **{f.name: getattr(self, f.name) for f in fields(self)})
+        return target
 
     @classmethod
     def load(cls, path: str | PathLike[str]) -> RunLog:

@@ -2,21 +2,55 @@
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 
-import numpy as np
 from numpy.typing import ArrayLike
 
 from ..controllers.base import Controller
 from ..exceptions import InvalidInputError
-from ..validation import as_positive_float
+from ..validation import as_float_array, as_positive_float
 from .log import RunLog
 from .metrics import RunMetrics, compute_metrics
 from .plant import IntegratorPlant
 
 Progress = Callable[[int, int], None]
+
+
+DEFAULT_MEMORY_LIMIT = 4 * 2**30
+"""The most memory [bytes] a run's log and metrics take by default (about 7 h of the paper's
+arm at 1 kHz); ``simulate(max_memory=...)`` sets another limit."""
+
+
+def memory_limit() -> int:
+    """The default limit [bytes]: 4 GiB, or half the memory available now if that is less."""
+    try:
+        available = os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") // 2
+    except (AttributeError, ValueError, OSError):  # not Linux: no such sysconf name
+        return DEFAULT_MEMORY_LIMIT
+    return min(DEFAULT_MEMORY_LIMIT, available)
+
+
+def check_log_memory(
+    cycles: int, n_joints: int, order: int, sample_time: float, limit: int | None = None
+) -> None:
+    """Refuse a run whose log and metrics (twice the log) would not fit in ``limit`` bytes.
+
+    Raises:
+        InvalidInputError: With the memory needed and the longest duration that fits.
+    """
+    limit = memory_limit() if limit is None else limit
+    needed = 2 * RunLog.nbytes_for(cycles, n_joints, order)
+    if needed > limit:
+        per_second = 2 * RunLog.nbytes_for(round(1.0 / sample_time), n_joints, order)
+        raise InvalidInputError(
+            f"a run of {cycles:,} cycles ({cycles * sample_time:g} s at {1 / sample_time:g} Hz) "
+            f"needs {needed / 2**30:.1f} GiB for its log and metrics, more than the "
+            f"{limit / 2**30:.1f} GiB allowed: shorten the duration (at most about "
+            f"{limit / per_second:,.0f} s here), or raise the limit with simulate(max_memory=...)"
+        )
 
 
 @dataclass
@@ -44,6 +78,8 @@ def simulate(
     scenario: str = "",
     progress: Progress | None = None,
     progress_every: int = 100,
+    range_reference: ArrayLike | None = None,
+    max_memory: int | None = None,
 ) -> RunResult:
     """Run ``controller`` in closed loop from ξ0 for ``duration`` seconds.
 
@@ -54,6 +90,11 @@ def simulate(
         scenario: Name written into the metrics.
         progress: Called as ``progress(done, total)`` every ``progress_every`` cycles.
         progress_every: Cycles between progress calls.
+        range_reference: q̄ of the metrics' ``range_usage`` [rad], ``(n,)``; None: the
+            mid-range (a scenario's is ``scenario.tuning.reference(bounds.mid_range)``).
+        max_memory: Largest memory [bytes] the log and its metrics may take (twice the log's
+            arrays, :meth:`RunLog.nbytes_for`); None: :func:`memory_limit`. The run is refused
+            before its first cycle beyond it.
 
     Returns:
         The log and metrics. A ``KeyboardInterrupt`` ends the run early: the cycles run so far
@@ -62,7 +103,8 @@ def simulate(
     Raises:
         WorkspaceError: The task's reference leaves the robot's workspace, or ξ0 misses the
             task's start.
-        InvalidInputError: ξ0 has the wrong shape, NaN, or lies outside the bounds.
+        InvalidInputError: ξ0 has the wrong shape, NaN, or lies outside the bounds; or the
+            run's log would not fit in ``max_memory``.
     """
     T = controller.sample_time
     total_time = (
@@ -72,10 +114,21 @@ def simulate(
     if cycles < 1:
         raise InvalidInputError(f"duration {total_time!r} s is shorter than one sample ({T} s)")
     n, k = controller.n_joints, controller.order
+    if (
+        isinstance(progress_every, bool)
+        or not isinstance(progress_every, int)
+        or progress_every < 1
+    ):
+        raise InvalidInputError(
+            f"progress_every must be a positive integer, got {progress_every!r}"
+        )
+    if max_memory is not None:
+        as_positive_float("max_memory", max_memory)
+    check_log_memory(cycles, n, k, T, max_memory)
     controller.task.check_workspace()
     plant = IntegratorPlant(k, n, T)
     log = RunLog.allocate(cycles, n, k, T)
-    state = np.asarray(xi0, dtype=float).copy()
+    state = as_float_array("initial state", xi0, (n * k,))
     controller.reset(state, 0.0)
     log.state[0] = state.reshape(n, k)
     interrupted = False
@@ -111,5 +164,8 @@ def simulate(
         controller=controller.name,
         qp_size=controller.qp_size(),
         interrupted=interrupted,
+        range_reference=None
+        if range_reference is None
+        else as_float_array("range_reference", range_reference, (n,)),
     )
     return RunResult(log, metrics, interrupted)

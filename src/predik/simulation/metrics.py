@@ -104,6 +104,19 @@ class TimeScaling(TypedDict):
     ]
 
 
+class RangeUsage(TypedDict):
+    """How far the joints stray from q̄: |q − q̄| over the half range, per joint and sample."""
+
+    rms: Annotated[
+        float,
+        Doc(
+            "RMS over samples and joints [-] (0: at q̄ throughout; with q̄ mid-range 1 is a "
+            "bound); NaN when no joint has a finite position range."
+        ),
+    ]
+    max: Annotated[float, Doc("Largest over samples and joints [-].")]
+
+
 class _RequiredMetrics(TypedDict):
     """The keys of every run (see :class:`RunMetrics`)."""
 
@@ -116,8 +129,19 @@ class _RequiredMetrics(TypedDict):
         float, Doc("Largest end-effector position error against the reference [m].")
     ]
     task_error_rms: Annotated[float, Doc("RMS of the end-effector position error [m].")]
+    task_progress: Annotated[
+        float,
+        Doc(
+            "Fraction of the task done at the end of the run [-], 0..1: the path's progress "
+            "s at the task clock (behind the time when the controller slowed the task down)."
+        ),
+    ]
     violation: Annotated[Violation, Doc("Largest excess beyond each bound (0: none).")]
     peak: Annotated[Peak, Doc("Peak absolute joint derivatives.")]
+    range_usage: Annotated[
+        RangeUsage,
+        Doc("Distance from the joint-range objective's q̄, normalised by the half ranges."),
+    ]
     control_rms: Annotated[
         float,
         Doc("RMS of the applied command u = q^(k) over cycles and joints [rad/s^k]."),
@@ -191,6 +215,21 @@ def bound_violations(profiles: dict[int, FloatArray], bounds: JointBounds) -> Vi
     )
 
 
+def range_usage(positions: FloatArray, bounds: JointBounds, reference: FloatArray) -> RangeUsage:
+    """|q − q̄| over the half range of each joint, RMS and largest over samples and joints.
+
+    Joints with an infinite position range are left out (NaN when none is finite).
+    """
+    lo, hi = bounds.of(0)
+    finite = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)
+    if not finite.any() or positions.size == 0:
+        nan = float("nan")
+        return RangeUsage(rms=nan, max=nan)
+    half = 0.5 * (hi[finite] - lo[finite])
+    usage = np.abs(positions[:, finite] - reference[finite]) / half
+    return RangeUsage(rms=float(np.sqrt(np.mean(usage**2))), max=float(usage.max()))
+
+
 def saturated_cycles(log: RunLog, bounds: JointBounds, tolerance: float = 1e-9) -> int:
     """Cycles in which some joint's command u = q^(k) lies at its bound (within tolerance)."""
     lo, hi = bounds.of(log.order)
@@ -220,6 +259,7 @@ def compute_metrics(
     controller: str = "",
     qp_size: dict[str, int] | None = None,
     interrupted: bool = False,
+    range_reference: FloatArray | None = None,
 ) -> RunMetrics:
     """The metrics of docs/design.md, "Metrics" (plus a few diagnostics) of a run, JSON-ready.
 
@@ -235,11 +275,13 @@ def compute_metrics(
         controller: Controller name written into the metrics.
         qp_size: ``Controller.qp_size()``; ``None``: no QP (all 0).
         interrupted: Whether the run was stopped early.
+        range_reference: q̄ of ``range_usage`` [rad], ``(n,)``; None: the mid-range.
     """
     profiles = joint_profiles(log)
     position_error, orientation_error = task.error_norms(log.positions, log.task_time)
     levels = np.asarray(log.level)
     size = qp_size or {}
+    q_bar = bounds.mid_range if range_reference is None else np.asarray(range_reference)
     orientation: _OrientationMetrics = {}
     if task.orientation_rows:
         orientation = {
@@ -254,12 +296,14 @@ def compute_metrics(
         "duration_s": float(log.cycles_done * log.sample_time),
         "task_error_max": float(position_error.max()),
         "task_error_rms": float(np.sqrt(np.mean(position_error**2))),
+        "task_progress": task.progress(float(log.task_time[-1])),
         "violation": bound_violations(profiles, bounds),
         "peak": {
             "velocity": _peak(profiles[1]),
             "acceleration": _peak(profiles[2]),
             "jerk": _peak(profiles[3]),
         },
+        "range_usage": range_usage(log.positions, bounds, q_bar),
         "control_rms": float(np.sqrt(np.mean(log.command**2))) if log.command.size else 0.0,
         "fallback_cycles": int(np.count_nonzero(levels > Level.NOMINAL)),
         "levels": {level.name.lower(): int(np.count_nonzero(levels == level)) for level in Level},
@@ -356,18 +400,42 @@ METRICS_SCHEMA: dict[str, Any] = metrics_schema()
 # --- One renderer: the command line's table and metrics.md -------------------------------
 
 
+ZERO_BELOW = 1e-9
+"""Table cells show values of smaller magnitude as 0 (rounding, not a violation); the JSON
+keeps the raw numbers."""
+
+
 def _g(value: float) -> str:
-    return f"{value:.3g}"
+    return "0" if abs(value) < ZERO_BELOW else f"{value:.3g}"
 
 
-def _violations(m: RunMetrics) -> str:
-    v = m["violation"]
-    return f"{_g(v['position'])} / {_g(v['velocity'])} / {_g(v['acceleration'])}"
+def _progress(m: RunMetrics) -> str:
+    cell = f"{100.0 * m['task_progress']:.3g} %"
+    delay = m["time_scaling"]["final_delay_s"]
+    return cell if delay < ZERO_BELOW else f"{cell}, {delay:.2g} s late"
+
+
+def _levels(m: RunMetrics) -> str:
+    counts = [f"{name} {count}" for name, count in m["levels"].items() if name != "nominal"]
+    return ", ".join(c for c in counts if not c.endswith(" 0")) or "none"
+
+
+def _range_usage(m: RunMetrics) -> str:
+    usage = m["range_usage"]
+    return f"{_g(usage['rms'])} / {_g(usage['max'])}"
 
 
 def _cycle_time(m: RunMetrics) -> str:
     t = m["cycle_time_s"]
     return f"{t['median'] * 1e6:.0f} / {t['p99'] * 1e6:.0f}"
+
+
+def _orientation(m: RunMetrics) -> str:
+    return _g(m["orientation_error_max"]) if "orientation_error_max" in m else "–"
+
+
+def _any_orientation(runs: list[RunMetrics]) -> bool:
+    return any("orientation_error_max" in m for m in runs)
 
 
 @dataclass(frozen=True)
@@ -377,10 +445,14 @@ class Column:
     Attributes:
         label: Header, with the unit in brackets (plain text; escaped by each output).
         cell: The cell of one run.
+        shown: Whether the column applies to these runs (default: always).
+        breaks: Where a cell may wrap (``", "`` for lists); None: never.
     """
 
     label: str
     cell: Callable[[RunMetrics], str]
+    shown: Callable[[list[RunMetrics]], bool] = lambda runs: True
+    breaks: str | None = None
 
 
 TABLE_COLUMNS: tuple[Column, ...] = (
@@ -388,16 +460,34 @@ TABLE_COLUMNS: tuple[Column, ...] = (
     Column("k", lambda m: str(m["order"])),
     Column("task error max [m]", lambda m: _g(m["task_error_max"])),
     Column("task error rms [m]", lambda m: _g(m["task_error_rms"])),
-    Column("violation q / q̇ / q̈", _violations),
+    Column("orientation error max [rad]", _orientation, _any_orientation),
+    Column("task done", _progress),
+    Column("violation q [rad]", lambda m: _g(m["violation"]["position"])),
+    Column("violation q̇ [rad/s]", lambda m: _g(m["violation"]["velocity"])),
+    Column("violation q̈ [rad/s²]", lambda m: _g(m["violation"]["acceleration"])),
     Column("peak |q̇| [rad/s]", lambda m: _g(m["peak"]["velocity"])),
     Column("peak |q̈| [rad/s²]", lambda m: _g(m["peak"]["acceleration"])),
     Column("peak |q⃛| [rad/s³]", lambda m: _g(m["peak"]["jerk"])),
+    Column("range usage rms / max", _range_usage),
     Column("control rms", lambda m: _g(m["control_rms"])),
     Column("saturated cycles", lambda m: str(m["saturated_cycles"])),
-    Column("fallback cycles", lambda m: str(m["fallback_cycles"])),
+    Column("fallback cycles by level", _levels, breaks=", "),
     Column("cycle median / p99 [µs]", _cycle_time),
 )
 """The columns of the metrics table, in order (the CLI's table and ``metrics.md``)."""
+
+TABLE_CAPTION = (
+    "Values below 1e-9 are shown as 0 (metrics.json keeps the raw numbers). Violation: the "
+    "largest excess beyond a bound (0: none); for k = 1 the acceleration is the finite "
+    "difference of the commanded velocity. Peaks of derivatives above the command are backward "
+    "finite differences. Task done: the fraction of the path at the end of the run, and how "
+    "late the task clock runs when the controller slowed it down. Range usage: |q − q̄| over "
+    "the half range (0 at q̄; with q̄ mid-range 1 is a bound). Control rms: RMS of the applied "
+    "command (rad/s for k = 1, rad/s² for k = 2). Saturated cycles: a joint's command at its "
+    "bound. Fallback cycles by level: cycles solved below the nominal level (docs/design.md, "
+    '"Fallbacks").'
+)
+"""The caption under every metrics table."""
 
 
 @dataclass(frozen=True)
@@ -411,6 +501,39 @@ class MetricsTable:
 
     headers: tuple[str, ...]
     rows: tuple[tuple[str, ...], ...]
+    widths: tuple[int, ...] = ()
+
+    def split(self, width: int, keys: int = 2) -> list[MetricsTable]:
+        """The table as several, each at most ``width`` characters wide when boxed.
+
+        The first ``keys`` columns (controller, k) start every part. A boxed column takes its
+        width (:attr:`widths`: the longest cell, or piece of a cell where it may wrap, or word
+        of its header) plus three characters (padding and rule).
+        """
+        widths = self.widths or tuple(
+            max([len(word) for word in h.split()] + [len(r[i]) for r in self.rows])
+            for i, h in enumerate(self.headers)
+        )
+        key_width = 1 + sum(w + 3 for w in widths[:keys])
+        parts: list[list[int]] = [[]]
+        used = key_width
+        for i in range(keys, len(self.headers)):
+            if parts[-1] and used + widths[i] + 3 > width:
+                parts.append([])
+                used = key_width
+            parts[-1].append(i)
+            used += widths[i] + 3
+        tables = []
+        for part in parts:
+            chosen = [*range(keys), *part]
+            tables.append(
+                MetricsTable(
+                    headers=tuple(self.headers[i] for i in chosen),
+                    rows=tuple(tuple(row[i] for i in chosen) for row in self.rows),
+                    widths=tuple(widths[i] for i in chosen),
+                )
+            )
+        return tables
 
     def to_markdown(self) -> str:
         """The table in Markdown (``|`` in cells escaped), without a trailing newline."""
@@ -426,8 +549,22 @@ class MetricsTable:
 def render_metrics(
     metrics: Iterable[RunMetrics], columns: tuple[Column, ...] = TABLE_COLUMNS
 ) -> MetricsTable:
-    """The cells of the metrics table of ``metrics`` (one row per run)."""
+    """The cells of the metrics table of ``metrics`` (one row per run).
+
+    Columns whose ``shown`` is false for these runs are left out.
+    """
+    runs = list(metrics)
+    chosen = [column for column in columns if column.shown(runs)]
+    rows = tuple(tuple(column.cell(m) for column in chosen) for m in runs)
+
+    def width(i: int, column: Column) -> int:
+        pieces = [word for word in column.label.split()]
+        for row in rows:
+            pieces += row[i].split(column.breaks) if column.breaks else [row[i]]
+        return max(len(piece) for piece in pieces)
+
     return MetricsTable(
-        headers=tuple(column.label for column in columns),
-        rows=tuple(tuple(column.cell(m) for column in columns) for m in metrics),
+        headers=tuple(column.label for column in chosen),
+        rows=rows,
+        widths=tuple(width(i, column) for i, column in enumerate(chosen)),
     )

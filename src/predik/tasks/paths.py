@@ -177,10 +177,11 @@ class Waypoints(Path):
     """
 
     def __init__(self, points: ArrayLike) -> None:
-        self.points = readonly(as_float_array("points", points, (None, None)))
-        if self.points.shape[0] < 2 or self.points.shape[1] not in (2, 3):
+        self.points = readonly(as_float_array("points", points))
+        if self.points.ndim != 2 or self.points.shape[0] < 2 or self.points.shape[1] not in (2, 3):
             raise InvalidInputError(
-                f"points must have shape (w >= 2, 2 or 3), got {self.points.shape}"
+                "points must be a list of at least 2 points of 2 or 3 coordinates each, got "
+                f"{self.points.tolist()} (shape {self.points.shape})"
             )
         self.dim = int(self.points.shape[1])
         lengths = np.linalg.norm(np.diff(self.points, axis=0), axis=1)

@@ -118,6 +118,13 @@ class Task(ABC):
         The default checks nothing.
         """
 
+    def progress(self, t: float) -> float:
+        """Fraction of the task done at task time t [s], 0..1: here the fraction of its duration.
+
+        Tasks along a path give the fraction of the path instead (:meth:`PositionTask.progress`).
+        """
+        return float(np.clip(t / self.duration, 0.0, 1.0)) if self.duration > 0 else 1.0
+
     def error_norms(self, q: FloatArray, t: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Norms of the position error [m] and of the orientation error [rad] per sample."""
         e = self.error(q, t)
@@ -146,7 +153,12 @@ def parse_axes(axes: str | None, dim: int) -> tuple[int, ...]:
     """Turn an axis selection such as ``"xz"`` into row indices; ``None`` selects all."""
     if axes is None:
         return tuple(range(dim))
-    if not axes or any(a not in _AXES[:dim] for a in axes) or len(set(axes)) != len(axes):
+    if (
+        not isinstance(axes, str)
+        or not axes
+        or any(a not in _AXES[:dim] for a in axes)
+        or len(set(axes)) != len(axes)
+    ):
         raise InvalidInputError(f"axes must be distinct letters of {_AXES[:dim]!r}, got {axes!r}")
     return tuple(_AXES.index(a) for a in axes)
 
@@ -232,6 +244,10 @@ class PositionTask(Task):
             return error, velocity, J[1:]
         rows = list(self._rows)
         return error[rows], velocity[:, rows], J[1:, rows, :]
+
+    def progress(self, t: float) -> float:
+        """Fraction of the path done at task time t [s]: the timing law's s(t), 0..1."""
+        return float(self.reference.timing(t)[0])
 
     def desired_acceleration(self, t: ArrayLike) -> FloatArray:
         """ẍ_d(t) on the selected axes."""
