@@ -73,6 +73,14 @@ def test_kept_qps_of_a_run_are_every_nth_cycle_once() -> None:
     assert np.all(run_.solve_time <= run_.cycle_time)
     none = cycle.run_cycle(1, keep_every=1000, controller="pinv")
     assert none.problems == []
+    assert run_.tail == "zero"  # the scenario's own
+    assert none.tail is None  # no grid
+
+
+def test_a_cycle_run_can_replace_the_tail() -> None:
+    run_ = cycle.run_cycle(2, tail="viable")
+    assert run_.tail == "viable"
+    assert (run_.levels == 0).all()  # all nominal: no soft-tail cycle with the viable tail
 
 
 def test_scaling_case_and_plot(tmp_path: Path) -> None:
@@ -103,4 +111,12 @@ def test_quick_bench_through_the_cli(tmp_path: Path, monkeypatch: pytest.MonkeyP
     data = json.loads(out.read_text())
     assert data["mode"] == "quick"
     assert [c["order"] for c in data["cases"][:2]] == [1, 2]
+    # paper-planar4 k = 2 with the zero tail, then with the viable tail and the ratios.
+    zero, viable = data["cases"][1], data["cases"][2]
+    assert (zero["tail"], viable["tail"]) == ("zero", "viable")
+    assert viable["order"] == 2
+    assert viable["non_nominal_cycles"] == 0  # the zero tail's 718 soft-tail cycles are gone
+    for key in ("median", "p99"):
+        expected = viable["cycle_time_s"][key] / zero["cycle_time_s"][key]
+        assert viable["ratio_to_zero_tail"][key] == pytest.approx(expected)
     assert (tmp_path / "bench_scaling.png").stat().st_size > 10_000

@@ -61,8 +61,11 @@ def test_one_step_bounds_velocity_level_with_rate_limit():
     lo, hi = one_step_bounds(state, b, 1, T, previous=np.array([1.0, 0.0]))
     assert hi[0] == pytest.approx([(1.0 - 0.999) / T, 1.5 / T])
     assert lo[0] == pytest.approx([-1.999 / T, -0.5 / T])
-    # Rate rows: previous ± T A, then the braking speed sqrt(2 A room).
-    assert hi[1, 0] == pytest.approx(min(1.0 + T * 50, np.sqrt(2 * 50 * 0.001)))
+    # Rate rows: previous ± T A, then the braking speed sqrt(2 A room) where one step reaches
+    # it. Joint 1 cannot slow from 1.0 to sqrt(2 * 50 * 0.001) = 0.32 rad/s in one sample: it
+    # brakes at its bound, 1.0 - T * 50.
+    assert hi[1, 0] == pytest.approx(1.0 - T * 50)
+    assert lo[1, 0] == pytest.approx(1.0 - T * 50)
     assert lo[1, 1] == pytest.approx(max(-T * 50, -np.sqrt(2 * 50 * 0.5)))
 
 
@@ -405,3 +408,28 @@ def test_a_task_that_overrides_its_error_is_built_not_written(scenario):
     results = [controller.step(xi, 0.0) for controller in (fast, plain)]
     assert fast.problem is not fast.workspace.problem
     np.testing.assert_array_equal(results[0].command, results[1].command)
+
+
+def test_a_braking_speed_out_of_one_step_reach_brakes_at_the_bound():
+    """k = 1 with the rate limit: at a limit V_lo = 0 while q̇_prev < −T q̈_max cannot be met in
+    one sample; the row asks for the reachable speed closest to it (it was unordered, and the
+    cycle a FAULT)."""
+    b = bounds2()
+    state = np.array([[-0.9999], [0.0]])  # joint 1 next to its lower limit
+    previous = np.array([-1.5, 0.0])  # moving down faster than one step of 50 rad/s² undoes
+    lo, hi = one_step_bounds(state, b, 1, T, previous=previous)
+    reach = -1.5 + T * 50.0
+    assert lo[1, 0] == pytest.approx(reach)
+    assert hi[1, 0] == pytest.approx(reach)
+    assert (lo <= hi).all()
+
+
+@pytest.mark.slow
+def test_rate_limited_velocity_level_has_no_fault_cycles(scenario):
+    """The paper's circle at k = 1 with the rate limit: 80 FAULT cycles near t = 2 s before."""
+    from dataclasses import replace
+
+    limited = replace(scenario, options={"local-qp": {"rate_limit": True}})
+    m = simulate(limited.make_controller("local-qp", 1), limited.initial_state(1)).metrics
+    assert m["levels"]["fault"] == 0
+    assert m["task_error_max"] < 5e-5  # measured 4.4e-5 m

@@ -20,26 +20,17 @@ from predik.qp.problem import QuadraticProgram
 from predik.qp.solvers import DaqpSolver, QPSolution, SolverWorkspace, register_solver
 from predik.simulation.metrics import range_usage, render_metrics
 
-PLANAR3 = """
-name = "planar3-line"
-{claims}
+EXAMPLE = Path(__file__).parent.parent / "examples" / "scenarios" / "planar4_fast_circle.toml"
 
-[robot]
-link_lengths = [1.0, 1.0, 1.0]
 
-[bounds]
-velocity = 3.0
-acceleration = 60.0
-
-[task]
-path = "line"
-start = [2.0, 0.5]
-end = [1.8, 0.8]
-duration = 0.3
-
-[controller]
-order = 2
-"""
+def example_file(tmp_path: Path, top: str = "", controller: str = "") -> Path:
+    """The example scenario with ``top`` first and ``controller`` lines in [controller]."""
+    text = EXAMPLE.read_text(encoding="utf-8").replace(
+        "[controller]\n", f"[controller]\n{controller}\n"
+    )
+    path = tmp_path / f"example{len(list(tmp_path.iterdir()))}.toml"
+    path.write_text(f"{top}\n{text}", encoding="utf-8")
+    return path
 
 
 def test_range_usage_is_the_distance_from_q_bar_over_the_half_range() -> None:
@@ -131,10 +122,11 @@ def test_claims_belong_to_the_paper_scenario_and_to_files_that_ask(tmp_path: Pat
     assert "Paper's claims" not in metrics_markdown(runs)  # type: ignore[arg-type]
     assert "4.0 × the predictive one's" in metrics_markdown(runs, claims=True)  # type: ignore[arg-type]
     for claims, shown in (("", False), ("paper_claims = true", True)):
-        path = tmp_path / f"s{shown}.toml"
-        path.write_text(PLANAR3.format(claims=claims), encoding="utf-8")
+        path = example_file(tmp_path, top=claims)
         out = tmp_path / f"out{shown}"
-        result = CliRunner().invoke(main, ["compare", str(path), "--out", str(out)])
+        result = CliRunner().invoke(
+            main, ["compare", str(path), "--out", str(out), "--duration", "0.05"]
+        )
         assert result.exit_code == 0, result.output
         assert ("Paper's claims" in (out / "metrics.md").read_text(encoding="utf-8")) is shown
         assert ("k1_peak_acceleration_ratio" in result.output) is shown
@@ -164,12 +156,7 @@ def test_velocity_control_of_urdf_robots_keeps_the_acceleration_bounds(name: str
 def test_scenario_files_set_the_velocity_rate_limit(tmp_path: Path) -> None:
     from predik.scenarios.loader import load_scenario
 
-    path = tmp_path / "s.toml"
-    path.write_text(
-        PLANAR3.format(claims="").replace("order = 2", "order = 2\nvelocity_rate_limit = true"),
-        encoding="utf-8",
-    )
-    scenario = load_scenario(path)
+    scenario = load_scenario(example_file(tmp_path, controller="velocity_rate_limit = true"))
     assert scenario.velocity_rate_limit
     assert scenario.make_controller("predictive", 1).config.rate_limit
     assert not scenario.make_controller("predictive", 2).config.rate_limit  # k = 1 only

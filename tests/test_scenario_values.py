@@ -20,10 +20,23 @@ import pytest
 from click.testing import CliRunner
 
 from predik.cli.main import main
-from predik.exceptions import ScenarioError, WorkspaceError
+from predik.exceptions import InvalidInputError, ScenarioError, WorkspaceError
 from predik.scenarios import builtin_scenarios, load_scenario, scenario_from_dict
 
-EXAMPLES = sorted((Path(__file__).parents[1] / "examples" / "scenarios").glob("*.toml"))
+HAS_PINOCCHIO = find_spec("pinocchio") is not None
+
+
+def _example(path: Path) -> Any:
+    """An example file as a test parameter: URDF robots need Pinocchio (the [robots] extra)."""
+    urdf = 'type = "urdf"' in path.read_text(encoding="utf-8")
+    robots = [pytest.mark.robots, pytest.mark.skipif(not HAS_PINOCCHIO, reason="needs Pinocchio")]
+    return pytest.param(path, id=path.name, marks=robots if urdf else ())
+
+
+EXAMPLES = [
+    _example(path)
+    for path in sorted((Path(__file__).parents[1] / "examples" / "scenarios").glob("*.toml"))
+]
 
 LINE = {"path": "line", "start": [2.0, 0.5], "end": [1.5, 1.0], "duration": 1.0}
 CIRCLE = {"path": "circle", "center": [0.0, 2.0], "radius": 0.5, "duration": 1.0}
@@ -719,15 +732,282 @@ def test_a_missing_file_still_says_it_does_not_exist(tmp_path: Path) -> None:
 # Nothing good is refused: every example file and every built-in runs -----------------------
 
 
-@pytest.mark.parametrize("name", [*(str(path) for path in EXAMPLES), *builtin_scenarios()])
-def test_every_example_and_builtin_runs_a_few_cycles(name: str) -> None:
-    result = CliRunner().invoke(main, ["run", name, "--duration", "0.01"])
+@pytest.mark.parametrize("name", [*EXAMPLES, *builtin_scenarios()])
+def test_every_example_and_builtin_runs_a_few_cycles(name: str | Path) -> None:
+    result = CliRunner().invoke(main, ["run", str(name), "--duration", "0.01"])
     assert result.exit_code == 0, result.output
     assert "Traceback" not in result.output
 
 
-@pytest.mark.parametrize("path", EXAMPLES, ids=lambda path: path.name)
+@pytest.mark.parametrize("path", EXAMPLES)
 def test_every_example_builds_every_baseline(path: Path) -> None:
     loaded = load_scenario(path)
     for kind, order in (("local-qp", 1), ("local-qp", 2), ("pinv", 1)):
         loaded.make_controller(kind, order)
+
+
+# Found by the fuzzer (tests/test_fuzz.py): one test per class of defect ---------------------
+
+
+@pytest.mark.parametrize("side", ["min", "max"])
+@pytest.mark.parametrize("value", [1e7, 1e20, 1e308])
+def test_a_huge_finite_position_bound_is_refused(side: str, value: float) -> None:
+    # 1e20 rad made every cycle fail (the mid-range q̄ swamps the QP) and exited 0.
+    bound = -value if side == "min" else value
+    refused(
+        scenario("bounds", f"position_{side}", [0.0, bound, 0.0] if side == "max" else bound),
+        f"[bounds] joint {2 if side == 'max' else 1}: position_{side} = {bound!r} is beyond ±1e+06",
+        "inf for a joint without a position bound",
+    )
+
+
+def test_the_largest_finite_position_bound_loads() -> None:
+    bounds = scenario_from_dict(scenario("bounds", "position_max", 1e6)).bounds
+    assert bounds.position_max.tolist() == [1e6] * 3
+
+
+@pytest.mark.parametrize(("section", "key"), [("controller", "range_reference"), ("initial", "q")])
+@pytest.mark.parametrize("value", [1e7, -1e300])
+def test_a_huge_joint_position_is_refused(section: str, key: str, value: float) -> None:
+    # q̄ = 1e300 rad overflowed the range usage (inf in the metrics, exit 0).
+    refused(
+        scenario(section, key, [0.2, value, 0.1]),
+        f"[{section}] {key} must be joint positions within ±1e+06",
+        f"got {value!r} for joint 2",
+    )
+
+
+@pytest.mark.parametrize("basis", [[[0, 1e308, 0], [0, 0, 1e308]], [[0, 1e-300, 0], [0, 0, 1]]])
+def test_a_circle_basis_of_huge_or_tiny_vectors_gives_its_directions(basis: list) -> None:
+    from predik.tasks.paths import Circle
+
+    # 1e308 entries overflowed the dot products of the orthonormalisation.
+    circle = Circle([0.0, 0.0, 0.0], 1.0, basis=basis)
+    np.testing.assert_allclose(circle.basis, [[0, 1, 0], [0, 0, 1]], atol=1e-15)
+
+
+def test_a_position_range_of_the_smallest_float_gives_finite_metrics() -> None:
+    # A range [0, 5e-324] (its half rounds to 0) divided the range usage by 0: inf in the
+    # metrics of a run that exited 0. The joint is held, as by [q1, q1]: left out.
+    from predik import simulate
+
+    bounds = {"position_min": [0.0, -3.0, -3.0], "position_max": [5e-324, 3.0, 3.0]}
+    loaded = scenario_from_dict(scenario(bounds=bounds))
+    result = simulate(
+        loaded.make_controller("predictive", 2),
+        loaded.initial_state(2),
+        0.005,
+        range_reference=loaded.range_reference,
+    )
+    usage = result.metrics["range_usage"]
+    assert np.isfinite([usage["rms"], usage["max"]]).all()
+
+
+@pytest.mark.parametrize("name", ["n" * 300, "n" * 300 + ".toml"])
+def test_a_scenario_name_too_long_for_a_file_is_named(name: str) -> None:
+    # Path.exists raised OSError (ENAMETOOLONG): a traceback.
+    with pytest.raises(ScenarioError, match="File name too long"):
+        load_scenario(name)
+
+
+@pytest.mark.parametrize("name", ["", "  "])
+def test_an_empty_scenario_argument_says_none_was_given(name: str) -> None:
+    # "" read as the folder "." ("'.' is a directory").
+    with pytest.raises(ScenarioError, match=r"no scenario given .*give a built-in name"):
+        load_scenario(name)
+
+
+def test_an_endless_scenario_file_is_refused() -> None:
+    # /dev/zero was read until the memory ran out.
+    with pytest.raises(ScenarioError, match="is larger than 16 MB"):
+        load_scenario("/dev/zero")
+
+
+@pytest.mark.parametrize("option", ["--json", "--log", "--plots"])
+def test_an_output_name_too_long_for_a_file_is_a_usage_error(tmp_path: Path, option: str) -> None:
+    # Path.is_dir / exists raised OSError (ENAMETOOLONG): a traceback after the option check.
+    path = str(tmp_path / ("n" * 300))
+    result = CliRunner().invoke(main, ["run", "paper-planar4", "--duration", "0.005", option, path])
+    assert result.exit_code == 2, result.output
+    assert "cannot use this path (File name too long); give another" in result.output
+    assert result.exception is None or isinstance(result.exception, SystemExit)
+
+
+@pytest.mark.parametrize(
+    ("section", "key", "value", "shown"),
+    [
+        ("robot", "link_lengths", [1.0, 1e308, 1.0], "link_lengths must lie within ±1e+06 m"),
+        ("task", "start", [-1e308, 0.5], "start must lie within ±1e+06 m, got -1e+308"),
+        ("task", "end", [1.5, 1e7], "end must lie within ±1e+06 m, got 10000000.0"),
+    ],
+)
+def test_a_huge_length_or_coordinate_is_refused(
+    section: str, key: str, value: Any, shown: str
+) -> None:
+    # 1e308 overflowed the reach or the path's length (a RuntimeWarning, then inf).
+    refused(scenario(section, key, value), f"[{section}] {shown}")
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "shown"),
+    [
+        ("center", [0.0, 1e308], "center must lie within ±1e+06 m"),
+        ("radius", 1.5e299, "radius must lie within ±1e+06 m"),
+        ("turns", 1e308, "turns must lie within ±1e+06 turns"),
+        ("start_angle", -1e308, "start_angle must lie within ±1e+06 rad"),
+    ],
+)
+def test_a_huge_circle_is_refused(key: str, value: Any, shown: str) -> None:
+    refused(scenario("task", key, value, task=CIRCLE), f"[task] {shown}")
+
+
+def test_huge_waypoints_are_refused() -> None:
+    task = {**WAYPOINTS, "points": [[2.0, 0.5], [1e308, 1.0]]}
+    refused(scenario(task=task), "[task] points must lie within ±1e+06 m", "at index (1, 0)")
+
+
+@pytest.mark.parametrize("timing", ["trapezoidal", "quintic"])
+@pytest.mark.parametrize("duration", [1e12, 1e200, 1e308])
+def test_a_task_longer_than_31_years_is_refused(timing: str, duration: float) -> None:
+    # 1e200 s overflowed t² (trapezoidal: a RuntimeWarning; quintic: an OverflowError, a
+    # traceback even outside the tests).
+    task = {**LINE, "timing": timing, "duration": duration}
+    refused(
+        scenario(task=task), f"[task] duration must be at most 1e+09 s (31 years), got {duration!r}"
+    )
+
+
+@pytest.mark.parametrize("value", [5e-324, 1e-310])
+def test_an_acceleration_time_too_short_to_divide_by_is_refused(value: float) -> None:
+    # 1 / t_a overflowed to inf, then 0·inf made NaN progress.
+    refused(
+        scenario("task", "acceleration_time", value),
+        f"[task] acceleration_time = {value!r} s is too short",
+        "give at least 1e-300 s",
+    )
+
+
+def test_a_sample_time_longer_than_31_years_is_refused() -> None:
+    # 705 T of Table 1 overflowed at T = 1e308.
+    refused(
+        scenario("controller", "sample_time", 1e308),
+        "[controller] sample_time must be at most 1e+09 s (31 years), got 1e+308",
+    )
+
+
+@pytest.mark.parametrize(
+    ("grid", "shown"),
+    [
+        ({"n_control": 4, "factor": 1e308}, "factor = 1e+308 with n_control = 4: the last step"),
+        (
+            {"n_control": 3, "n_prediction": 10, "prediction_horizon": 1e308},
+            "prediction_horizon must be at most 1e+09 s",
+        ),
+        (
+            {
+                "n_control": 3,
+                "n_prediction": 10,
+                "prediction_horizon": 0.1,
+                "control_horizon": 1e308,
+            },
+            "control_horizon must be at most 1e+09 s",
+        ),
+        (
+            {"control_ends": [0.001, 1e308], "prediction_times": [0.001, 1e308]},
+            "control_ends must be at most 1e+09 s (31 years), got 1e+308 at index (1,)",
+        ),
+        ({"n_control": 2**40, "factor": 2.0}, "n_control must be at most 200"),
+        (
+            {"n_control": 3, "n_prediction": 2**31, "prediction_horizon": 1.0},
+            "n_prediction must be at most 1000",
+        ),
+        (
+            {"control_ends": [0.001 * (i + 1) for i in range(201)], "prediction_times": [0.3]},
+            "the number of control_ends must be at most 200",
+        ),
+    ],
+)
+def test_a_grid_of_huge_times_or_counts_is_refused(grid: dict, shown: str) -> None:
+    # Overflows (factor**i, r**count: an OverflowError), 8 TiB allocated for 2**40 steps, or a
+    # QP so large that each cycle takes minutes.
+    refused(scenario("controller", "grid", grid), f"[controller.grid] {shown}")
+
+
+@pytest.mark.parametrize(
+    ("setting", "value", "shown"),
+    [
+        ("iter_limit", 0, "must be at least 1 (the iterations a solve may take), got 0"),
+        ("iter_limit", -5, "must be at least 1"),
+        ("iter_limit", 2**40, "must be an integer in [-2147483648, 2147483647] (a C int)"),
+        ("cycle_tol", 2**63 - 1, "must be an integer in [-2147483648, 2147483647]"),
+    ],
+)
+def test_a_solver_setting_that_solves_nothing_is_refused(
+    setting: str, value: int, shown: str
+) -> None:
+    # iter_limit = 0 (or 2**40, wrapped round to 0 by the C int) failed every cycle: exit 0
+    # with every cycle a FAULT and the arm held still.
+    data = scenario("controller", "solver_settings", {setting: value})
+    refused(data, f"[controller] solver_settings.{setting} of the QP solver 'daqp' {shown}")
+
+
+def test_a_run_too_long_for_the_memory_is_named_in_short_numbers() -> None:
+    # A sample time of 1e-300 s printed a cycle count of 300 digits, and "at most about 0 s".
+    from predik import simulate
+
+    loaded = scenario_from_dict(scenario("controller", "sample_time", 1e-300))
+    with pytest.raises(InvalidInputError) as caught:
+        simulate(loaded.make_controller("predictive", 2), loaded.initial_state(2))
+    message = str(caught.value)
+    assert message.startswith("a run of 1e+300 cycles (1 s at 1e+300 Hz) needs 2.37e+293 GiB")
+    assert re.search(r"at most about \d\.\d+e-\d+ s here", message), message
+
+
+@pytest.mark.robots
+@pytest.mark.parametrize("entry", [1.5, -2.220446049250313e292, 1.7976931348623157e308])
+def test_an_orientation_entry_outside_minus_one_one_is_refused(entry: float) -> None:
+    pytest.importorskip("pinocchio")
+    # 1e308 overflowed R Rᵀ (a RuntimeWarning) before the rotation check could name it.
+    orientation = [row[:] for row in DOWN]
+    orientation[2][0] = entry
+    data = {
+        "robot": {"type": "urdf", "model": "panda"},
+        "task": {**POSE, "orientation": orientation},
+    }
+    refused(
+        data,
+        "[task] orientation must be a rotation matrix",
+        f"an entry of magnitude {abs(entry):g} lies outside [-1, 1]",
+    )
+
+
+@pytest.mark.robots
+@pytest.mark.parametrize(
+    ("urdf", "shown"),
+    [
+        ("n" * 300 + ".urdf", "cannot be read: File name too long"),
+        ("/dev/null", "urdf '/dev/null' is not a file (a folder or a device)"),
+        ("/", "urdf '/' is not a file"),
+        ("", "[robot] (type 'urdf') urdf must name a URDF file, got ''"),
+    ],
+)
+def test_a_urdf_path_that_is_no_file_is_named(tmp_path: Path, urdf: str, shown: str) -> None:
+    pytest.importorskip("pinocchio")
+    # A name too long for the file system raised OSError from Path.is_file (a traceback);
+    # /dev/null "did not exist"; "" read as the scenario file's folder.
+    data = urdf_scenario(Path(urdf))
+    data["robot"]["urdf"] = urdf
+    data["robot"]["base_dir"] = str(tmp_path)
+    refused(data, shown)
+
+
+def test_relinearize_beyond_a_hundred_passes_is_refused() -> None:
+    # 14089060 extra passes per cycle ran for hours (a hang of `predik run`).
+    refused(
+        scenario("controller", "relinearize", 14089060),
+        "[controller] relinearize must be at most 100",
+        "got 14089060",
+    )
+    assert (
+        scenario_from_dict(scenario("controller", "relinearize", 100)).predictive.relinearize == 100
+    )

@@ -124,7 +124,8 @@ def test_first_step_shorter_than_sample_time() -> None:
 
 def test_bad_tail() -> None:
     with pytest.raises(
-        InvalidInputError, match=re.escape("tail must be one of ('zero', 'hold'), got 'last'")
+        InvalidInputError,
+        match=re.escape("tail must be one of ('zero', 'hold', 'viable'), got 'last'"),
     ):
         TimeGrid(1e-3, [1e-3], [1e-3], "last")  # type: ignore[arg-type]
 

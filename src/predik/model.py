@@ -77,7 +77,7 @@ def joint_response(
     return L, F
 
 
-def _stack_free_response(L_joint: FloatArray, n_joints: int) -> FloatArray:
+def stack_free_response(L_joint: FloatArray, n_joints: int) -> FloatArray:
     """Whole-arm L from one joint's: time-major rows, joint-major ξ columns, (p n, n k)."""
     p, k = L_joint.shape
     eye = np.eye(n_joints)
@@ -121,7 +121,7 @@ class PredictionModel:
             )
             joint[d] = (readonly(L_j), readonly(F_j))
             dense[d] = (
-                readonly(_stack_free_response(L_j, self.n_joints)),  # (n p, n k)
+                readonly(stack_free_response(L_j, self.n_joints)),  # (n p, n k)
                 readonly(np.kron(F_j, np.eye(self.n_joints))),  # (n p, n c)
             )
         object.__setattr__(self, "_joint", joint)

@@ -18,10 +18,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from .exceptions import InvalidInputError
-from .validation import FloatArray, as_increasing, as_positive_float, readonly
+from .validation import FloatArray, as_increasing, as_positive_float, check_time, readonly
 
-Tail = Literal["zero", "hold"]
-TAILS: tuple[Tail, ...] = ("zero", "hold")
+Tail = Literal["zero", "hold", "viable"]
+TAILS: tuple[Tail, ...] = ("zero", "hold", "viable")
 
 
 @dataclass(frozen=True)
@@ -33,7 +33,10 @@ class TimeGrid:
         control_ends: Ends ``b_1 < … < b_c`` of the input steps [s], shape ``(c,)``.
         prediction_times: Prediction instants ``τ_1 < … < τ_p`` [s], shape ``(p,)``.
         tail: Input after the control horizon ``b_c``: ``"zero"`` (eq. 19 read literally,
-            the default) or ``"hold"`` (the last step lasts for ever).
+            the default), ``"hold"`` (the last step lasts for ever) or ``"viable"``: predicted
+            as ``"zero"``, but the bound rows after ``b_c`` are replaced by rows that keep
+            every joint able to brake to rest within its bounds
+            (:mod:`predik.limits.viability`).
     """
 
     sample_time: float
@@ -47,6 +50,8 @@ class TimeGrid:
         sample_time = as_positive_float("sample_time", self.sample_time)
         ends = as_increasing("control_ends", self.control_ends)
         taus = as_increasing("prediction_times", self.prediction_times)
+        _check_size("the number of control_ends", ends.size, MAX_CONTROL_STEPS)
+        _check_size("the number of prediction_times", taus.size, MAX_PREDICTION_INSTANTS)
         if self.tail not in TAILS:
             raise InvalidInputError(f"tail must be one of {TAILS}, got {self.tail!r}")
         if ends[-1] > taus[-1] * (1.0 + 1e-12):
@@ -160,11 +165,19 @@ class TimeGrid:
             tail: Input after the control horizon.
         """
         T = as_positive_float("sample_time", sample_time)
-        n_control = _count("n_control", n_control)
+        n_control = _count("n_control", n_control, MAX_CONTROL_STEPS)
         if not factor > 1.0:
             raise InvalidInputError(f"factor must be > 1, got {factor!r}")
-        ends = float(factor) ** np.arange(n_control) * T
-        return cls(T, ends, cls.table1(T).prediction_times, tail)
+        taus = cls.table1(T).prediction_times
+        with np.errstate(over="ignore"):  # factor = 1e308 overflows: refused just below
+            ends = float(factor) ** np.arange(n_control) * T
+        if not np.isfinite(ends[-1]):
+            raise InvalidInputError(
+                f"factor = {factor!r} with n_control = {n_control}: the last step would end at "
+                f"factor^{n_control - 1} T, beyond the largest float and the last prediction "
+                f"instant {float(taus[-1])!r} s; give a smaller factor or fewer steps"
+            )
+        return cls(T, ends, taus, tail)
 
     @classmethod
     def doubling(cls, sample_time: float = 1e-3, tail: Tail = "zero") -> TimeGrid:
@@ -181,7 +194,10 @@ class TimeGrid:
     ) -> TimeGrid:
         """Classic discrete-time MPC grid: every instant one sample apart."""
         T = as_positive_float("sample_time", sample_time)
-        c, p = _count("n_control", n_control), _count("n_prediction", n_prediction)
+        c, p = (
+            _count("n_control", n_control, MAX_CONTROL_STEPS),
+            _count("n_prediction", n_prediction, MAX_PREDICTION_INSTANTS),
+        )
         return cls(T, T * np.arange(1, c + 1), T * np.arange(1, p + 1), tail)
 
     @classmethod
@@ -209,25 +225,44 @@ class TimeGrid:
         """
         T = as_positive_float("sample_time", sample_time)
         horizon = as_positive_float("prediction_horizon", prediction_horizon)
-        n_control = _count("n_control", n_control)
-        n_prediction = _count("n_prediction", n_prediction)
+        check_time("prediction_horizon", horizon)  # the bisection's r**count overflows at 1e308
+        n_control = _count("n_control", n_control, MAX_CONTROL_STEPS)
+        n_prediction = _count("n_prediction", n_prediction, MAX_PREDICTION_INSTANTS)
         if control_horizon is None:
             control_horizon = max(horizon / 20.0, n_control * T)
+        control_horizon = as_positive_float("control_horizon", control_horizon)
+        check_time("control_horizon", control_horizon)
         return cls(
             T,
-            _geometric_instants(
-                T, n_control, as_positive_float("control_horizon", control_horizon)
-            ),
+            _geometric_instants(T, n_control, control_horizon),
             _geometric_instants(T, n_prediction, horizon),
             tail,
         )
 
 
-def _count(name: str, value: int) -> int:
-    """A number of instants: an integer >= 1."""
+MAX_CONTROL_STEPS = 200
+"""Most input steps (control instants) of a grid. Table 1 has 10; each cycle solves a QP of
+n × c variables, which with c = 1000 takes half a minute per cycle on a 4-joint arm, and
+c = 2**31 cannot even be allocated."""
+MAX_PREDICTION_INSTANTS = 1000
+"""Most prediction instants of a grid (Table 1 has 40): each adds n k rows to every QP."""
+
+
+def _count(name: str, value: int, largest: int) -> int:
+    """A number of instants: an integer in 1 … ``largest``."""
     if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
         raise InvalidInputError(f"{name} must be an integer >= 1, got {value!r}")
+    _check_size(name, int(value), largest)
     return int(value)
+
+
+def _check_size(name: str, count: int, largest: int) -> None:
+    """Refuse more instants than ``largest``: a QP too large to solve every cycle."""
+    if count > largest:
+        raise InvalidInputError(
+            f"{name} must be at most {largest} (Table 1 has 10 input steps and 40 prediction "
+            f"instants; every cycle solves a QP that grows with both), got {count}"
+        )
 
 
 def _check_first_step(name: str, end: float, sample_time: float) -> None:

@@ -71,6 +71,58 @@ def as_float_array(
     return array
 
 
+MAX_MAGNITUDE = 1e6
+"""Largest magnitude of a finite length, coordinate or joint position [m or rad].
+
+No manipulator reaches a thousand kilometres or turns a joint by a million radians: a larger
+finite value is a typo (or a stand-in for "unbounded", which is ``inf`` where allowed), and
+values near the largest float (1e308) overflow the products and norms computed from them."""
+
+
+MAX_TIME = 1e9
+"""Longest duration [s] of a task, a sample or a grid's horizon: 31 years. Squares of times
+near 1e154 s overflow (the timing laws' s = a t²/2)."""
+
+
+def check_magnitude(
+    name: str,
+    values: ArrayLike,
+    unit: str,
+    reason: str = "no robot is that large",
+    limit: float = MAX_MAGNITUDE,
+) -> None:
+    """Raise :class:`InvalidInputError` naming an entry of ``values`` beyond ±``limit``.
+
+    Args:
+        name: The quantity, for the message (``"center"``).
+        values: A number or an array; infinite entries pass (their callers decide on them).
+        unit: Its unit, for the message (``"m"``).
+        reason: Why, for the message.
+        limit: The largest magnitude accepted (:data:`MAX_MAGNITUDE`, :data:`MAX_TIME`).
+    """
+    array = np.asarray(values, dtype=float)
+    huge = np.isfinite(array) & (np.abs(array) > limit)
+    if huge.any():
+        index = tuple(int(i) for i in np.argwhere(huge)[0])
+        where = f" at index {index}" if array.ndim else ""
+        raise InvalidInputError(
+            f"{name} must lie within ±{limit:g} {unit}, got {float(array[index])!r}"
+            f"{where}: {reason}"
+        )
+
+
+def check_time(name: str, values: ArrayLike) -> None:
+    """Raise :class:`InvalidInputError` if a time [s] in ``values`` exceeds :data:`MAX_TIME`."""
+    array = np.asarray(values, dtype=float)
+    late = np.isfinite(array) & (array > MAX_TIME)
+    if late.any():
+        index = tuple(int(i) for i in np.argwhere(late)[0])
+        where = f" at index {index}" if array.ndim else ""
+        raise InvalidInputError(
+            f"{name} must be at most {MAX_TIME:g} s (31 years), got {float(array[index])!r}{where}"
+        )
+
+
 def as_positive_float(name: str, value: float, *, allow_zero: bool = False) -> float:
     """Check that ``value`` is a finite positive (or, if allowed, non-negative) number.
 
@@ -144,6 +196,7 @@ def as_increasing(name: str, value: ArrayLike, *, strictly_positive: bool = True
     times = as_float_array(name, value, (None,))
     if times.size == 0:
         raise InvalidInputError(f"{name} must not be empty")
+    check_time(name, times)
     steps = np.diff(times)
     if (steps <= 0.0).any():
         i = int(np.argmax(steps <= 0.0))

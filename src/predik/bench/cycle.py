@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -10,6 +10,7 @@ from ..controllers import PredictiveController
 from ..qp.problem import QuadraticProgram
 from ..scenarios.builtin import get_builtin
 from ..simulation import simulate
+from ..timegrid import Tail
 from ..validation import FloatArray
 
 
@@ -21,6 +22,8 @@ class CycleRun:
         scenario: Scenario name.
         controller: Controller kind.
         order: k of the controller.
+        tail: The predictive controller's tail (``"zero"``, ``"hold"`` or ``"viable"``);
+            None for the other controllers, which have no grid.
         cycle_time: The whole ``step()`` of each cycle (build, solve, shift) [s], ``(N,)``.
         solve_time: The QP backend's share of each cycle [s], ``(N,)``.
         levels: :class:`~predik.controllers.base.Level` of each cycle, ``(N,)``.
@@ -32,6 +35,7 @@ class CycleRun:
     scenario: str
     controller: str
     order: int
+    tail: Tail | None
     cycle_time: FloatArray
     solve_time: FloatArray
     levels: np.ndarray
@@ -54,14 +58,19 @@ def run_cycle(
     keep_every: int = 0,
     scenario: str = "paper-planar4",
     controller: str = "predictive",
+    tail: Tail | None = None,
 ) -> CycleRun:
     """Closed loop of the whole task (``predik.simulate``, which times every ``step()``).
 
     Keeps a copy of the QP of every ``keep_every``-th cycle of a predictive controller (none
     for ``keep_every = 0`` or another controller). The plant is the integrator chain of the
-    controller's order (1 for pink, whatever the requested order).
+    controller's order (1 for pink, whatever the requested order). ``tail`` replaces the
+    tail of the scenario's predictive grid (None: the scenario's own).
     """
     sc = get_builtin(scenario)
+    if tail is not None:
+        grid = replace(sc.predictive.grid, tail=tail)
+        sc = replace(sc, predictive=replace(sc.predictive, grid=grid))
     ctrl = sc.make_controller(controller, order)
     predictive = ctrl if isinstance(ctrl, PredictiveController) else None
     kept: list[tuple[int, QuadraticProgram]] = []
@@ -88,6 +97,7 @@ def run_cycle(
         sc.name,
         controller,
         ctrl.order,
+        None if predictive is None else predictive.config.grid.tail,
         log.cycle_time,
         log.solve_time,
         levels,

@@ -136,22 +136,23 @@ def run(
         "soft = cycles not solved at the nominal level)"
     )
     header = (
-        f"{'scenario':>14} {'controller':>10} {'k':>2} {'median':>9} {'p99':>9} {'max':>9} "
-        f"{'first':>9} {'solve med':>9} {'solve p99':>9} {'soft':>5}"
+        f"{'scenario':>14} {'controller':>10} {'k':>2} {'tail':>6} {'median':>9} {'p99':>9} "
+        f"{'max':>9} {'first':>9} {'solve med':>9} {'solve p99':>9} {'soft':>5}"
     )
     echo(header)
 
     def report(run: bench_cycle.CycleRun) -> dict[str, Any]:
         cycle, solve = timing_entry(run)
         echo(
-            f"{run.scenario:>14} {run.controller:>10} {run.order:>2} {us(cycle['median'])} "
-            f"{us(cycle['p99'])} {us(cycle['max'])} {us(cycle['first'])} "
+            f"{run.scenario:>14} {run.controller:>10} {run.order:>2} {run.tail or '—':>6} "
+            f"{us(cycle['median'])} {us(cycle['p99'])} {us(cycle['max'])} {us(cycle['first'])} "
             f"{us(solve['median'])} {us(solve['p99'])} {int((run.levels > 0).sum()):>5}"
         )
         return {
             "scenario": run.scenario,
             "controller": run.controller,
             "order": run.order,
+            "tail": run.tail,
             "cycles": int(run.cycle_time.size),
             "non_nominal_cycles": int((run.levels > 0).sum()),
             "cycle_time_s": cycle,
@@ -159,11 +160,28 @@ def run(
         }
 
     keep = settings["keep_every"]
-    for order in (1, 2):
-        best = quietest([bench_cycle.run_cycle(order, keep) for _ in range(settings["repeats"])])
+    best = quietest([bench_cycle.run_cycle(1, keep) for _ in range(settings["repeats"])])
+    case = report(best)
+    case.update(solver_case(best))
+    cases.append(case)
+    # k = 2 with the scenario's zero tail and with the viable tail, alternating so that both
+    # see the same load: the ratio of their medians is the price of the viable tail's rows.
+    zero_runs, viable_runs = [], []
+    for _ in range(settings["repeats"]):
+        zero_runs.append(bench_cycle.run_cycle(2, keep, tail="zero"))
+        viable_runs.append(bench_cycle.run_cycle(2, keep, tail="viable"))
+    for runs in (zero_runs, viable_runs):
+        best = quietest(runs)
         case = report(best)
         case.update(solver_case(best))
         cases.append(case)
+    zero, viable = cases[-2]["cycle_time_s"], cases[-1]["cycle_time_s"]
+    ratio = {key: viable[key] / zero[key] for key in ("median", "p99")}
+    cases[-1]["ratio_to_zero_tail"] = ratio
+    echo(
+        f"{PLANAR} k = 2: viable tail / zero tail, whole cycle = {ratio['median']:.2f} (medians), "
+        f"{ratio['p99']:.2f} (p99)"
+    )
     try:
         # predictive and pink alternate, so that both see the same load.
         predictive_runs, pink_runs = [], []
@@ -187,8 +205,8 @@ def run(
         "excluded) by each backend: solve time [µs], per-QP ratio DAQP/backend, agreement"
     )
     echo(
-        f"{'scenario':>14} {'k':>2} {'backend':>8} {'median':>9} {'p99':>9} {'ratio med':>9} "
-        f"{'ratio p99':>9} {'max |Δx|':>9} {'agree':>9} {'excl':>5}"
+        f"{'scenario':>14} {'k':>2} {'tail':>6} {'backend':>8} {'median':>9} {'p99':>9} "
+        f"{'ratio med':>9} {'ratio p99':>9} {'max |Δx|':>9} {'agree':>9} {'excl':>5}"
     )
     for case in cases:
         if "solver_comparison" not in case:
@@ -196,7 +214,8 @@ def run(
         comparison = case["solver_comparison"]
         for name in bench_solvers.BACKENDS:
             entry = case.get(f"{name}_solve_time_s", {})
-            prefix = f"{case['scenario']:>14} {case['order']:>2} {name:>8}"
+            tail = case["tail"] or "—"
+            prefix = f"{case['scenario']:>14} {case['order']:>2} {tail:>6} {name:>8}"
             if "median" not in entry:
                 echo(f"{prefix} unavailable {entry.get('error', '')}")
                 continue

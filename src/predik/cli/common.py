@@ -149,4 +149,7 @@ def write_json(path: str | Path, data: Any) -> Path:
 def scenario_inputs(name_or_path: str) -> list[Path]:
     """The files a scenario argument reads (none for a built-in name)."""
     path = Path(name_or_path)
-    return [path] if path.is_file() else []
+    try:
+        return [path] if path.is_file() else []
+    except OSError:  # a name too long to be a file (open_scenario has said so already)
+        return []

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 import os
 import tempfile
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -43,24 +44,26 @@ class OutputPlan:
 
     def file(self, option: str, path: str) -> Path:
         """Check the file ``path`` of ``option``; its folder is created."""
-        target = _absolute(path)
-        self._claim(option, target)
-        if target.is_dir():
-            raise click.UsageError(f"{option} {path}: is a folder; give a file name")
-        _probe_folder(option, path, target.parent)
-        if target.exists() and not os.access(target, os.W_OK):
-            raise click.UsageError(f"{option} {path}: the file exists and is not writable")
+        with _unusable_path(option, path):
+            target = _absolute(path)
+            self._claim(option, target)
+            if target.is_dir():
+                raise click.UsageError(f"{option} {path}: is a folder; give a file name")
+            _probe_folder(option, path, target.parent)
+            if target.exists() and not os.access(target, os.W_OK):
+                raise click.UsageError(f"{option} {path}: the file exists and is not writable")
         return target
 
     def folder(self, option: str, path: str, writes: Iterable[str] = ()) -> Path:
         """Check (and create) the folder ``path`` of ``option``; ``writes``: its file names."""
-        target = _absolute(path)
-        if target.exists() and not target.is_dir():
-            raise click.UsageError(f"{option} {path}: is a file; give a folder")
-        self._claim(option, target)
-        for name in writes:
-            self._claim(f"{option} (its {name})", target / name)
-        _probe_folder(option, path, target)
+        with _unusable_path(option, path):
+            target = _absolute(path)
+            if target.exists() and not target.is_dir():
+                raise click.UsageError(f"{option} {path}: is a file; give a folder")
+            self._claim(option, target)
+            for name in writes:
+                self._claim(f"{option} (its {name})", target / name)
+            _probe_folder(option, path, target)
         return target
 
     def _claim(self, option: str, target: Path) -> None:
@@ -73,6 +76,23 @@ class OutputPlan:
                 f"{option} and {self._taken[target]} both write {target}; give each its own path"
             )
         self._taken[target] = option
+
+
+@contextmanager
+def _unusable_path(option: str, given: str) -> Iterator[None]:
+    """Turn an OSError of a path check into a usage error naming the option and the path.
+
+    ``Path.exists`` and ``is_dir`` raise for some paths instead of answering False: a name
+    longer than the file system allows (ENAMETOOLONG), a path through a file without search
+    permission (EACCES), …
+    """
+    try:
+        yield
+    except OSError as error:
+        reason = error.strerror or str(error)
+        raise click.UsageError(
+            f"{option} {given}: cannot use this path ({reason}); give another"
+        ) from error
 
 
 def _absolute(path: str | Path) -> Path:

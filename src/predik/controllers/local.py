@@ -248,8 +248,12 @@ def one_step_bounds(
         rows_lo = [(q_lo - q) / T]
         rows_hi = [(q_hi - q) / T]
         if previous is not None:
-            rows_lo.append(np.maximum(previous + T * a_lo, v_lo))
-            rows_hi.append(np.minimum(previous + T * a_hi, v_hi))
+            # The reachable speeds, held to the braking speeds where they allow it: a joint
+            # that cannot reach a braking speed within one sample brakes at its bound instead
+            # (the row then stays ordered and the acceleration bound holds).
+            step_lo, step_hi = previous + T * a_lo, previous + T * a_hi
+            rows_lo.append(np.minimum(np.maximum(step_lo, v_lo), step_hi))
+            rows_hi.append(np.maximum(np.minimum(step_hi, v_hi), step_lo))
         return np.stack(rows_lo), np.stack(rows_hi)
     qd = state[:, 1]
     free = q + T * qd
@@ -477,9 +481,8 @@ class LocalQPWorkspace:
     (returns False) where it would not write what ``build()`` does: a time off the sample grid,
     a task without reference evaluations, a task whose fused per-cycle methods are not its own
     (a subclass that overrides ``error`` or ``jacobian`` only, e.g. to inject faults), or rows
-    that ``build()`` refuses (not finite, or a rate-limit row with its lower side above its
-    upper one). The controller then calls ``build()``, which also raises the validated error of
-    refused rows.
+    that ``build()`` refuses (not finite). The controller then calls ``build()``, which also
+    raises the validated error of refused rows.
 
     Args:
         controller: The controller whose cycles are written (its gains, q̄, H, G and box).
@@ -533,6 +536,7 @@ class LocalQPWorkspace:
         self._braking = np.stack((2.0 * np.abs(a_hi), 2.0 * np.abs(a_lo)))
         self._speed_caps = np.stack((-v_lo, v_hi))
         self._rate_steps = np.stack((T * a_lo, T * a_hi))
+        self._steps = np.zeros((2, n))  # q̇_prev + T [a_lo; a_hi]
         # Only an infinite bound can make 0·∞ (NaN) in the braking term: silence it only then.
         self._unbounded = not (np.isfinite(self._braking).all() and np.isfinite(self._limits).all())
         self._room = np.zeros((2, n))
@@ -648,12 +652,16 @@ class LocalQPWorkspace:
             rate = self._second_rows
             assert rate is not None
             # [max(q̇_prev + T a_lo, V_lo); min(q̇_prev + T a_hi, V_hi)], the lower side as the
-            # negated minimum of the negated values.
-            np.add(previous, self._rate_steps, out=rate)
-            rate *= self._sides
+            # negated minimum of the negated values; then each side within the other's
+            # reachable speed, as one_step_bounds does.
+            steps = self._steps
+            np.add(previous, self._rate_steps, out=steps)
+            np.multiply(steps, self._sides, out=rate)
             np.minimum(rate, self._braking_speeds(q), out=rate)
             rate *= self._sides
-            return not (rate[0] > rate[1]).any()  # from_matrices refuses such rows
+            np.minimum(rate[0], steps[1], out=rate[0])
+            np.maximum(rate[1], steps[0], out=rate[1])
+            return True
         qd, free = state[:, 1], self._offset
         np.multiply(qd, T, out=free)
         free += q  # q + T q̇

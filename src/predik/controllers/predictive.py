@@ -28,7 +28,15 @@ from ..costs.base import Cost
 from ..costs.terms import paper_cost
 from ..cycle.builder import CycleQPBuilder, CycleRunner, PlainCycle
 from ..cycle.ladder import FallbackLadder, ScalingWeights, fallback_ladder
-from ..cycle.terms import ConstantRows, Cycle, CycleRows, InputRateBounds, StateBounds, TaskRows
+from ..cycle.terms import (
+    ConstantRows,
+    Cycle,
+    CycleRows,
+    InputRateBounds,
+    StateBounds,
+    TaskRows,
+    ViabilityBounds,
+)
 from ..cycle.workspace import CycleWorkspace
 from ..exceptions import InvalidInputError, PredikError
 from ..limits.bounds import JointBounds
@@ -43,6 +51,10 @@ from .tuning import Tuning
 
 # PredictiveConfig fields that come from the shared Tuning.
 SHARED_FIELDS = ("clik_gain", "solver", "solver_settings", "task_penalty", "start_tolerance")
+
+
+MAX_RELINEARIZE = 100
+"""Most extra linearisation passes per cycle (each solves the QP once more)."""
 
 
 @dataclass(frozen=True)
@@ -103,6 +115,11 @@ class PredictiveConfig:
         if not isinstance(self.relinearize, int) or self.relinearize < 0:
             raise InvalidInputError(
                 f"relinearize must be a non-negative integer, got {self.relinearize!r}"
+            )
+        if self.relinearize > MAX_RELINEARIZE:  # each pass solves the QP again: 1e7 hang
+            raise InvalidInputError(
+                f"relinearize must be at most {MAX_RELINEARIZE} (extra passes per cycle, each "
+                f"solving the QP again; one or two converge), got {self.relinearize!r}"
             )
         for term in self.constraints:
             if not isinstance(term, ConstantRows | CycleRows):
@@ -169,7 +186,12 @@ class PredictiveController(Controller):
         grid = config.grid
         self.sample_time = grid.sample_time
         self.model = model = PredictionModel(config.order, bounds.n_joints, grid)
-        rows: list[ConstantRows] = [StateBounds(config.soft_beyond_control_horizon)]
+        viable = grid.tail == "viable"
+        rows: list[ConstantRows] = [
+            StateBounds(config.soft_beyond_control_horizon, beyond_control_horizon=not viable)
+        ]
+        if viable:
+            rows.append(ViabilityBounds())
         if config.rate_limit:
             rows.append(InputRateBounds())
         rows += [term for term in config.constraints if isinstance(term, ConstantRows)]

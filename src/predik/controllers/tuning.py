@@ -21,7 +21,8 @@ from numpy.typing import ArrayLike
 from ..costs.base import Cost
 from ..costs.terms import InputEffort, JointRangeAvailability, weight_matrix
 from ..exceptions import InvalidInputError
-from ..validation import FloatArray, as_float_array, as_positive_float
+from ..limits.bounds import check_position_magnitude
+from ..validation import FloatArray, as_float_array, as_positive_float, check_time
 
 
 @dataclass(frozen=True)
@@ -56,6 +57,7 @@ class Tuning:
 
     def __post_init__(self) -> None:
         as_positive_float("sample_time", self.sample_time)
+        check_time("sample_time", self.sample_time)  # 705 T of Table 1 overflows near 1e308
         as_positive_float("clik_gain", self.clik_gain, allow_zero=True)
         as_positive_float("input_weight", self.input_weight, allow_zero=True)
         as_positive_float("task_penalty", self.task_penalty)
@@ -65,7 +67,9 @@ class Tuning:
         if self.range_weight is not None:
             as_float_array("range_weight", self.range_weight)
         if self.range_reference is not None:
-            as_float_array("range_reference", self.range_reference, (None,))
+            reference = as_float_array("range_reference", self.range_reference, (None,))
+            # q̄ enters the QP's linear term: 1e20 rad would make every cycle fail.
+            check_position_magnitude("range_reference", reference)
 
     def cost(self) -> Cost:
         """(38) with (41): ``JointRangeAvailability(W, q̄) + InputEffort(λ)``."""

@@ -34,6 +34,7 @@ import numpy as np
 from ..limits.bounds import JointBounds
 from ..limits.horizon import input_box, input_rate_rows, state_bound_rows
 from ..limits.rows import InequalityRows
+from ..limits.viability import VIABILITY_SEGMENTS, viability_rows
 from ..model import PredictionModel
 from ..tasks.task import Task
 from ..validation import FloatArray
@@ -170,19 +171,51 @@ class StateBounds(ConstantRows):
         soft_beyond_control_horizon: Mark the rows after ``b_c`` soft: the solver relaxes
             them in the same solve when the hard problem is infeasible
             (docs/design.md, "Soft rows beyond the control horizon").
+        beyond_control_horizon: Bound the instants after ``b_c`` at all (False with the
+            viable tail, whose :class:`ViabilityBounds` replace them).
     """
 
-    def __init__(self, soft_beyond_control_horizon: bool = True) -> None:
+    def __init__(
+        self, soft_beyond_control_horizon: bool = True, beyond_control_horizon: bool = True
+    ) -> None:
         self.soft_beyond_control_horizon = bool(soft_beyond_control_horizon)
+        self.beyond_control_horizon = bool(beyond_control_horizon)
 
     def __repr__(self) -> str:
-        return f"StateBounds(soft_beyond_control_horizon={self.soft_beyond_control_horizon})"
+        return (
+            f"StateBounds(soft_beyond_control_horizon={self.soft_beyond_control_horizon}, "
+            f"beyond_control_horizon={self.beyond_control_horizon})"
+        )
 
     def rows(self, model: PredictionModel, bounds: JointBounds) -> list[InequalityRows]:
         """One block per derivative d < k."""
         return state_bound_rows(
-            model, bounds, soft_beyond_control_horizon=self.soft_beyond_control_horizon
+            model,
+            bounds,
+            soft_beyond_control_horizon=self.soft_beyond_control_horizon,
+            beyond_control_horizon=self.beyond_control_horizon,
         )
+
+
+class ViabilityBounds(ConstantRows):
+    """Each joint able to brake to rest within its bounds from the end of the control horizon.
+
+    The rows of :func:`~predik.limits.viability.viability_rows`, which replace the state bounds
+    after ``b_c`` with the grid's ``tail = "viable"`` (docs/design.md, "The viable tail").
+
+    Args:
+        segments: N of the piecewise-linear braking distance (2 N rows per joint).
+    """
+
+    def __init__(self, segments: int = VIABILITY_SEGMENTS) -> None:
+        self.segments = segments
+
+    def __repr__(self) -> str:
+        return f"ViabilityBounds(segments={self.segments})"
+
+    def rows(self, model: PredictionModel, bounds: JointBounds) -> list[InequalityRows]:
+        """One block per segment and side."""
+        return viability_rows(model, bounds, self.segments)
 
 
 class InputRateBounds(ConstantRows):

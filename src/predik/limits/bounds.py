@@ -8,10 +8,17 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..exceptions import InvalidInputError
-from ..validation import FloatArray, as_float_array, readonly
+from ..validation import MAX_MAGNITUDE, FloatArray, as_float_array, readonly
 
 DERIVATIVE_NAMES: tuple[str, ...] = ("position", "velocity", "acceleration", "jerk")
 UNITS: tuple[str, ...] = ("rad", "rad/s", "rad/s²", "rad/s³")
+
+MAX_POSITION = MAX_MAGNITUDE
+"""Largest magnitude of a finite joint position [rad or m]: of a position bound, of q̄ and q.
+
+No joint has a range of a million radians (or metres); a finite bound beyond it is a typo or a
+stand-in for "unbounded", and would make the mid-range q̄ so large that the joint-range cost
+(41) swamps every QP (1e20 rad: every cycle fails). ``inf`` is the unbounded joint."""
 
 
 @dataclass(frozen=True)
@@ -54,7 +61,9 @@ class JointBounds:
                 raise InvalidInputError(
                     f"joint {i + 1}: {name}_min = {lo[i]} exceeds {name}_max = {hi[i]}"
                 )
-            if name != "position":
+            if name == "position":
+                _check_position(lo, hi)
+            else:
                 _check_derivative(name, lo, hi)
             object.__setattr__(self, f"{name}_min", readonly(lo))
             object.__setattr__(self, f"{name}_max", readonly(hi))
@@ -123,6 +132,36 @@ class JointBounds:
                     f"initial {DERIVATIVE_NAMES[d]} of joint {i + 1} is {value[i]} {UNITS[d]}, "
                     f"outside its bounds [{lo[i]}, {hi[i]}]"
                 )
+
+
+def _check_position(lo: FloatArray, hi: FloatArray) -> None:
+    """A finite position bound must lie within ±MAX_POSITION (inf is the unbounded joint)."""
+    for side, values in (("min", lo), ("max", hi)):
+        huge = np.isfinite(values) & (np.abs(values) > MAX_POSITION)
+        if huge.any():
+            i = int(np.argmax(huge))
+            unbounded = "-inf" if side == "min" else "inf"
+            raise InvalidInputError(
+                f"joint {i + 1}: position_{side} = {float(values[i])!r} is beyond "
+                f"±{MAX_POSITION:g} (rad or m), which no joint reaches; give {unbounded} for a "
+                "joint without a position bound"
+            )
+
+
+def check_position_magnitude(name: str, values: FloatArray) -> None:
+    """Raise :class:`InvalidInputError` if a joint position lies beyond ±MAX_POSITION.
+
+    Args:
+        name: The quantity, for the message (``"range_reference"``).
+        values: Joint positions [rad or m], finite.
+    """
+    huge = np.abs(values) > MAX_POSITION
+    if huge.any():
+        i = int(np.argmax(huge.reshape(-1)))
+        raise InvalidInputError(
+            f"{name} must be joint positions within ±{MAX_POSITION:g} (rad or m), got "
+            f"{float(values.reshape(-1)[i])!r} for joint {i + 1}"
+        )
 
 
 def _check_derivative(name: str, lo: FloatArray, hi: FloatArray) -> None:

@@ -40,6 +40,7 @@ def state_bound_rows(
     bounds: JointBounds,
     derivatives: Iterable[int] | None = None,
     soft_beyond_control_horizon: bool = True,
+    beyond_control_horizon: bool = True,
 ) -> list[InequalityRows]:
     r"""Rows of (36): :math:`q^{(d)}_{min} \le L_d \xi_0 + F_d u \le q^{(d)}_{max}`.
 
@@ -53,6 +54,7 @@ def state_bound_rows(
         soft_beyond_control_horizon: Mark the rows at instants after ``b_c`` soft
             (relaxed first, in the same solve, when the hard problem is infeasible:
             docs/design.md, "Soft rows beyond the control horizon").
+        beyond_control_horizon: Bound the instants after ``b_c`` at all.
     """
     k, n = model.order, model.n_joints
     if bounds.n_joints != n:
@@ -62,7 +64,8 @@ def state_bound_rows(
         raise InvalidInputError(f"state bounds apply to derivatives 0..{k - 1}, got {chosen}")
     taus = model.grid.prediction_times
     times = np.repeat(taus, n)  # time-major rows, (n p,)
-    soft = (times > model.grid.control_horizon * (1.0 + 1e-12)) & soft_beyond_control_horizon
+    after = times > model.grid.control_horizon * (1.0 + 1e-12)
+    soft = after & soft_beyond_control_horizon
     blocks = []
     for d in chosen:
         lo, hi = bounds.of(d)
@@ -70,6 +73,8 @@ def state_bound_rows(
         # instants, and with the far rows of the tail reduced to one the plan anticipates less
         # (docs/design.md, "Soft rows beyond the control horizon").
         keep = ~(np.repeat(implied_instants(model, d), n) & ~soft)  # time-major rows, (n p,)
+        if not beyond_control_horizon:
+            keep &= ~after
         M = np.hstack((model.L(d), np.zeros((n * taus.size, n))))  # (n p, n k + n)
         blocks.append(
             InequalityRows(

@@ -474,6 +474,32 @@ def check_settings(name: str, settings: Mapping[str, Any]) -> None:
                 f"solver_settings.{key} of the QP solver {name!r} must be {_WANTED[types]}, "
                 f"got {value!r}"
             )
+        _check_setting_range(name, key, value)
+
+
+_C_INT = (-(2**31), 2**31 - 1)  # the backends' integer settings are C ints
+_ITERATION_LIMITS = {"daqp": "iter_limit", "osqp": "max_iter"}
+
+
+def _check_setting_range(name: str, key: str, value: Any) -> None:
+    """Refuse an integer setting a C int cannot hold, and an iteration limit below 1.
+
+    Both would run and solve nothing: the backend wraps 2**40 round to 0, and a solver that
+    may take no iteration fails every cycle (every cycle a FAULT, the arm held still).
+    """
+    if isinstance(value, bool) or not isinstance(value, int):
+        return
+    lo, hi = _C_INT
+    if not lo <= value <= hi:
+        raise InvalidInputError(
+            f"solver_settings.{key} of the QP solver {name!r} must be an integer in "
+            f"[{lo}, {hi}] (a C int), got {value!r}"
+        )
+    if _ITERATION_LIMITS.get(name) == key and value < 1:
+        raise InvalidInputError(
+            f"solver_settings.{key} of the QP solver {name!r} must be at least 1 (the "
+            f"iterations a solve may take), got {value!r}: no cycle would be solved"
+        )
 
 
 def solve_qp(problem: QuadraticProgram, solver: str | QPSolver = "daqp") -> FloatArray:

@@ -86,8 +86,7 @@ class PinocchioRobot:
         name: str | None = None,
     ) -> None:
         self.urdf = Path(urdf)
-        if not self.urdf.is_file():
-            raise RobotModelError(f"urdf file {str(self.urdf)!r} does not exist")
+        _check_urdf_file(self.urdf)
         try:
             full = pin.buildModelFromUrdf(str(self.urdf))
         except ValueError as error:
@@ -417,6 +416,26 @@ def _locked_position(model: Any, name: str, value: Any, start: int) -> float:
             "lock it within its range"
         )
     return position
+
+
+def _check_urdf_file(path: Path) -> None:
+    """Raise :class:`RobotModelError` unless ``path`` is a readable regular file.
+
+    ``Path.is_file`` raises instead of answering for a name longer than the file system
+    allows (ENAMETOOLONG); a device or a folder (``/dev/null``, ``/``) exists but is no URDF.
+    """
+    shown = repr(str(path))
+    try:
+        if path.is_file():
+            return
+        exists = path.exists()
+    except OSError as error:
+        raise RobotModelError(f"urdf file {shown} cannot be read: {error.strerror}") from error
+    if exists:
+        raise RobotModelError(
+            f"urdf {shown} is not a file (a folder or a device); give a URDF file"
+        )
+    raise RobotModelError(f"urdf file {shown} does not exist")
 
 
 def _no_joint_left(full: Any, urdf: Path) -> str:

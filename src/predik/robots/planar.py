@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..exceptions import InvalidInputError
-from ..validation import FloatArray, as_float_array, readonly
+from ..validation import FloatArray, as_float_array, check_magnitude, readonly
 
 
 class PlanarArm:
@@ -37,6 +37,7 @@ class PlanarArm:
             raise InvalidInputError(
                 f"link_lengths must be positive, got link_lengths[{i}] = {lengths[i]}"
             )
+        check_magnitude("link_lengths", lengths, "m")  # 1e308 overflows the reach
         self.link_lengths = readonly(lengths)
         self.n_joints = int(lengths.size)
         # J as one product [sin φ, cos φ] W, W = [[-S, 0], [0, S]] (2n, 2n), with the suffix sums

@@ -25,7 +25,7 @@ from ..controllers.tuning import Tuning
 from ..costs.base import Cost
 from ..costs.terms import MinimumEffort
 from ..exceptions import InvalidInputError, PredikError, ScenarioError
-from ..limits.bounds import DERIVATIVE_NAMES, JointBounds
+from ..limits.bounds import DERIVATIVE_NAMES, JointBounds, check_position_magnitude
 from ..qp.solvers import check_settings
 from ..robots.base import Robot
 from ..robots.initial import closest_configuration
@@ -182,10 +182,15 @@ def load_scenario(name_or_path: str | FilePath) -> Scenario:
         ScenarioError: Unknown name, missing or unreadable file, malformed content.
     """
     given = str(name_or_path)
+    if not given.strip():
+        raise ScenarioError(
+            f"no scenario given ({given!r}); give a built-in name "
+            f"({', '.join(builtin_scenarios())}) or the path of a TOML file"
+        )
     if given in builtin_scenarios():
         return get_builtin(given)
     path = FilePath(given)
-    if path.suffix != ".toml" and not path.exists():
+    if path.suffix != ".toml" and not _exists(path):
         return get_builtin(given)  # raises with the list of built-ins
     data = _parse(path)
     if not data:
@@ -196,15 +201,46 @@ def load_scenario(name_or_path: str | FilePath) -> Scenario:
     return scenario_from_dict(data, default_name=path.stem, base_dir=path.parent)
 
 
+MAX_FILE_BYTES = 16 * 2**20
+"""Largest scenario file read [bytes]: scenario files are a few kB (a long waypoint list a few
+MB); the limit keeps ``predik run /dev/zero`` from filling the memory."""
+
+
+def _exists(path: FilePath) -> bool:
+    """``path.exists()``, or a :class:`ScenarioError` where the check itself fails.
+
+    ``Path.exists`` raises instead of answering for a name longer than the file system allows
+    (ENAMETOOLONG) or a folder without search permission (EACCES).
+    """
+    try:
+        return path.exists()
+    except OSError as error:
+        raise ScenarioError(
+            f"cannot read scenario file {str(path)!r}: {error.strerror or error}"
+        ) from error
+
+
+def _read(path: FilePath) -> str:
+    """The text of ``path`` (UTF-8, a byte-order mark dropped), at most MAX_FILE_BYTES long."""
+    with path.open("rb") as file:
+        content = file.read(MAX_FILE_BYTES + 1)
+    if len(content) > MAX_FILE_BYTES:
+        raise ScenarioError(
+            f"scenario file {str(path)!r} is larger than {MAX_FILE_BYTES // 2**20} MB; a "
+            "scenario file is a short TOML text file"
+        )
+    return content.decode("utf-8-sig")
+
+
 def _parse(path: FilePath) -> Table:
     """The tables of a scenario file (a UTF-8 byte-order mark is dropped)."""
     name = str(path)
+    if not _exists(path):
+        raise ScenarioError(f"scenario file {name!r} does not exist")
     if path.is_dir():
         raise ScenarioError(f"{name!r} is a directory, not a scenario file; give a .toml file")
-    if not path.exists():
-        raise ScenarioError(f"scenario file {name!r} does not exist")
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8-sig"))
+        return tomllib.loads(_read(path))
     except UnicodeDecodeError as error:
         raise ScenarioError(
             f"scenario file {name!r} is not UTF-8 text (byte {error.object[error.start]:#04x} "
@@ -566,6 +602,7 @@ def _initial_configuration(
     check_keys(table, ("q",), "[initial]")
     if "q" in table:
         q = as_float_array("q", table["q"], (robot.n_joints,))
+        check_position_magnitude("q", q)
         bounds.check_state(q, 1)
         return q
     finder = getattr(task, "initial_configuration", None)

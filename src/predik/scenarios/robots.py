@@ -59,12 +59,18 @@ def panda_circle() -> Scenario:
     in 4 s with a trapezoidal speed (0.5 s acceleration phase, peak 0.27 m/s), keeping its
     orientation. k = 2, 1 kHz, Table 1's 40 prediction instants (0.705 s) and 4 input steps
     ending at 1, 8, 64 and 512 ms (:meth:`TimeGrid.growing`): with Table 1's 30 ms control
-    horizon the coast after it runs joint 4 into its limit and many cycles must relax the far
-    bounds; steps reaching 512 ms avoid that, and 4 steps track as well as 10 with a QP of 28
-    instead of 70 variables (the numbers: docs/design.md, "Long input steps"). The datasheet's
-    acceleration and jerk limits, position and velocity limits from the URDF. The cost is
-    (38)+(41) with q̄ = q0 (the posture pink's PostureTask keeps too): with the mid-range q̄ the
-    self-motion toward it drives the joints close to the Panda's 2.175 rad/s velocity limit.
+    horizon and the zero tail the coast after it runs joint 4 into its limit and 611 of 4000
+    cycles must relax the far bounds; steps reaching 512 ms avoid that, and 4 steps track as
+    well as 10 with a QP of 28 instead of 70 variables (the numbers: docs/design.md, "Long
+    input steps"). The viable tail (:mod:`predik.limits.viability`): every joint can brake to
+    rest within its bounds from the end of the control horizon. On this task it gives the zero
+    tail's run to the printed digits (no bound is near enough to matter) at the same cost, and
+    guarantees what the zero tail only checks for 0.705 s; with Table 1's grid it removes the
+    611 relaxed cycles too, but its whole cycle is still 2.2 times longer
+    (examples/viable_tail.py). The datasheet's acceleration and jerk limits, position and
+    velocity limits from the URDF. The cost is (38)+(41) with q̄ = q0 (the posture pink's
+    PostureTask keeps too): with the mid-range q̄ the self-motion toward it drives the joints
+    close to the Panda's 2.175 rad/s velocity limit.
     """
     robot = PinocchioRobot.from_model("panda")
     q0 = as_float_array("home", robot_home("panda"), (robot.n_joints,))
@@ -85,7 +91,7 @@ def panda_circle() -> Scenario:
         q0=q0,
         tuning=tuning,
         predictive=PredictiveConfig.from_tuning(
-            tuning, order=2, grid=TimeGrid.growing(1e-3, n_control=4, factor=8.0)
+            tuning, order=2, grid=TimeGrid.growing(1e-3, n_control=4, factor=8.0, tail="viable")
         ),
         velocity_rate_limit=True,
     )
@@ -97,8 +103,11 @@ def ur5_line() -> Scenario:
     From q0 = [0, −π/2, π/2, −π/2, −π/2, 0] the flange origin moves by (0, 0.3, −0.2) m in 3 s
     with a trapezoidal speed (0.5 s acceleration phase); its orientation is free. The joint-range
     term (41) pulls toward q0 (the mid-range of the UR5's ±π joints is its stretched, singular
-    configuration). k = 2, 1 kHz, Table 1's horizons; acceleration and jerk bounds are the
-    assumed 15 rad/s² and 5000 rad/s³ of :mod:`predik.robots.models`.
+    configuration). k = 2, 1 kHz, Table 1's horizons with the viable tail (the zero tail's
+    run to the printed digits, its cycle 15 % shorter: 48 braking rows at the end of the
+    control horizon replace 180 state rows after it, 168 inequality rows instead of 300;
+    examples/viable_tail.py); acceleration and jerk bounds are the assumed 15 rad/s² and
+    5000 rad/s³ of :mod:`predik.robots.models`.
     """
     robot = PinocchioRobot.from_model("ur5")
     q0 = as_float_array("home", robot_home("ur5"), (robot.n_joints,))
@@ -115,7 +124,9 @@ def ur5_line() -> Scenario:
         bounds=robot.bounds,
         q0=q0,
         tuning=tuning,
-        predictive=PredictiveConfig.from_tuning(tuning, order=2),
+        predictive=PredictiveConfig.from_tuning(
+            tuning, order=2, grid=TimeGrid.table1(1e-3, tail="viable")
+        ),
         velocity_rate_limit=True,
     )
 
@@ -151,7 +162,10 @@ def urdf_robot(table: dict[str, Any]) -> tuple[Robot, JointBounds | None]:
     else:
         if end_effector is None:
             raise ScenarioError(f"{where} with 'urdf' needs the key 'end_effector'")
-        path = FilePath(text(table, "urdf", "[robot]"))
+        given = text(table, "urdf", "[robot]")
+        if not given.strip():  # "" would read as the scenario file's folder
+            raise ScenarioError(f"{where} urdf must name a URDF file, got {given!r}")
+        path = FilePath(given)
         if not path.is_absolute() and "base_dir" in table:
             path = FilePath(str(table["base_dir"])) / path
         robot = PinocchioRobot(

@@ -45,11 +45,15 @@ def check_log_memory(
     needed = 2 * RunLog.nbytes_for(cycles, n_joints, order)
     if needed > limit:
         per_second = 2 * RunLog.nbytes_for(round(1.0 / sample_time), n_joints, order)
+        # Numbers of 300 digits (a sample time of 1e-300 s) are shown in scientific notation.
+        count = f"{cycles:,}" if cycles < 10**15 else f"{cycles:.3g}"
+        longest = limit / per_second
+        longest_text = f"{longest:,.0f}" if longest >= 1.0 else f"{longest:.3g}"
         raise InvalidInputError(
-            f"a run of {cycles:,} cycles ({cycles * sample_time:g} s at {1 / sample_time:g} Hz) "
-            f"needs {needed / 2**30:.1f} GiB for its log and metrics, more than the "
+            f"a run of {count} cycles ({cycles * sample_time:g} s at {1 / sample_time:g} Hz) "
+            f"needs {needed / 2**30:.3g} GiB for its log and metrics, more than the "
             f"{limit / 2**30:.1f} GiB allowed: shorten the duration (at most about "
-            f"{limit / per_second:,.0f} s here), or raise the limit with simulate(max_memory=...)"
+            f"{longest_text} s here), or raise the limit with simulate(max_memory=...)"
         )
 
 

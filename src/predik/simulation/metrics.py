@@ -111,7 +111,8 @@ class RangeUsage(TypedDict):
         float,
         Doc(
             "RMS over samples and joints [-] (0: at q̄ throughout; with q̄ mid-range 1 is a "
-            "bound); NaN when no joint has a finite position range."
+            "bound), joints held by a range narrower than 1e-12 left out; NaN when no joint "
+            "has a finite position range."
         ),
     ]
     max: Annotated[float, Doc("Largest over samples and joints [-].")]
@@ -215,19 +216,25 @@ def bound_violations(profiles: dict[int, FloatArray], bounds: JointBounds) -> Vi
     )
 
 
+HELD_RANGE = 1e-12
+"""A position range narrower than this [rad or m] holds its joint: ``range_usage`` leaves it out."""
+
+
 def range_usage(positions: FloatArray, bounds: JointBounds, reference: FloatArray) -> RangeUsage:
     """|q − q̄| over the half range of each joint, RMS and largest over samples and joints.
 
-    Joints with an infinite position range are left out (NaN when none is finite).
+    Joints with an infinite position range are left out (NaN when none is finite), and so are
+    joints held in place (a range narrower than :data:`HELD_RANGE`): dividing by a half range
+    of 1e-320 rad would overflow.
     """
     lo, hi = bounds.of(0)
-    finite = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)
+    finite = np.isfinite(lo) & np.isfinite(hi) & (hi - lo >= HELD_RANGE)
     if not finite.any() or positions.size == 0:
         nan = float("nan")
         return RangeUsage(rms=nan, max=nan)
     half = 0.5 * (hi[finite] - lo[finite])
     usage = np.abs(positions[:, finite] - reference[finite]) / half
-    return RangeUsage(rms=float(np.sqrt(np.mean(usage**2))), max=float(usage.max()))
+    return RangeUsage(rms=_rms(usage), max=float(usage.max()))
 
 
 def saturated_cycles(log: RunLog, bounds: JointBounds, tolerance: float = 1e-9) -> int:
@@ -286,7 +293,7 @@ def compute_metrics(
     if task.orientation_rows:
         orientation = {
             "orientation_error_max": float(orientation_error.max()),
-            "orientation_error_rms": float(np.sqrt(np.mean(orientation_error**2))),
+            "orientation_error_rms": _rms(orientation_error),
         }
     metrics: RunMetrics = {
         "scenario": scenario,
@@ -295,7 +302,7 @@ def compute_metrics(
         "cycles": int(log.cycles_done),
         "duration_s": float(log.cycles_done * log.sample_time),
         "task_error_max": float(position_error.max()),
-        "task_error_rms": float(np.sqrt(np.mean(position_error**2))),
+        "task_error_rms": _rms(position_error),
         "task_progress": task.progress(float(log.task_time[-1])),
         "violation": bound_violations(profiles, bounds),
         "peak": {
@@ -304,7 +311,7 @@ def compute_metrics(
             "jerk": _peak(profiles[3]),
         },
         "range_usage": range_usage(log.positions, bounds, q_bar),
-        "control_rms": float(np.sqrt(np.mean(log.command**2))) if log.command.size else 0.0,
+        "control_rms": _rms(log.command) if log.command.size else 0.0,
         "fallback_cycles": int(np.count_nonzero(levels > Level.NOMINAL)),
         "levels": {level.name.lower(): int(np.count_nonzero(levels == level)) for level in Level},
         "cycle_time_s": _stats(log.cycle_time),
@@ -323,6 +330,21 @@ def compute_metrics(
         "saturated_cycles": saturated_cycles(log, bounds),
     }
     return metrics
+
+
+_SQUARE_SAFE = 1e150  # |x| below which x² cannot overflow, even summed over 10⁸ samples
+
+
+def _rms(values: FloatArray) -> float:
+    """Root mean square of ``values`` (non-empty), without overflowing the squares.
+
+    Values beyond ~1e154 (a range usage over a position range of 1e-300 rad) would square to
+    inf; they are scaled by the largest first. Below :data:`_SQUARE_SAFE` the plain formula.
+    """
+    peak = float(np.max(np.abs(values)))
+    if peak < _SQUARE_SAFE or not np.isfinite(peak):
+        return float(np.sqrt(np.mean(values**2)))
+    return peak * float(np.sqrt(np.mean((values / peak) ** 2)))
 
 
 def _peak(values: FloatArray) -> float:

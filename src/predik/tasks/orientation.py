@@ -109,6 +109,12 @@ def as_rotation(name: str, value: ArrayLike, tolerance: float = 1e-6) -> FloatAr
         InvalidInputError: If the shape is not (3, 3) or the matrix is not a rotation.
     """
     matrix = as_float_array(name, value, (3, 3))
+    largest = float(np.abs(matrix).max())
+    if largest > 1.0 + tolerance:  # no rotation's entry; 1e308 would overflow R Rᵀ below
+        raise InvalidInputError(
+            f"{name} must be a rotation matrix (RᵀR = I, det R = +1), got "
+            f"{matrix.tolist()}: an entry of magnitude {largest:g} lies outside [-1, 1]"
+        )
     residual = float(np.abs(matrix @ matrix.T - np.eye(3)).max())
     if residual > tolerance or np.linalg.det(matrix) < 0.0:
         raise InvalidInputError(

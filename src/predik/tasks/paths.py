@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..exceptions import InvalidInputError
-from ..validation import FloatArray, as_float_array, as_positive_float, readonly
+from ..validation import FloatArray, as_float_array, as_positive_float, check_magnitude, readonly
 
 
 class Path(ABC):
@@ -38,8 +38,22 @@ class Path(ABC):
         """Arc length of the whole path [m]."""
 
 
+def _coordinates(name: str, value: ArrayLike, shape: tuple[int | None, ...] | None) -> FloatArray:
+    """Points or a length [m] as a float array, every entry within ±MAX_MAGNITUDE.
+
+    Beyond it no robot reaches, and entries near 1e308 overflow the norms of the path.
+    """
+    array = as_float_array(name, value, shape)
+    check_magnitude(name, array, "m")
+    return array
+
+
 def _orthonormal_basis(name: str, basis: ArrayLike, dim: int) -> FloatArray:
     vectors = as_float_array(name, basis, (2, dim))
+    # Only the directions count: each vector is scaled to a largest entry of 1 first, so that
+    # entries near the largest float (1e308) do not overflow the dot products below.
+    peaks = np.abs(vectors).max(axis=1, keepdims=True)
+    vectors = np.divide(vectors, peaks, out=vectors.copy(), where=peaks > 0.0)
     e1 = vectors[0] / _nonzero_norm(f"{name}[0]", vectors[0])
     e2 = vectors[1] - (vectors[1] @ e1) * e1
     return np.stack((e1, e2 / _nonzero_norm(f"{name}[1] (orthogonalised)", e2)))
@@ -74,13 +88,17 @@ class Circle(Path):
         turns: float = 1.0,
         basis: ArrayLike | None = None,
     ) -> None:
-        self.center = readonly(as_float_array("center", center, (None,)))
+        self.center = readonly(_coordinates("center", center, (None,)))
         self.dim = int(self.center.size)
         if self.dim not in (2, 3):
             raise InvalidInputError(f"center must have 2 or 3 entries, got {self.dim}")
         self.radius = as_positive_float("radius", radius)
+        check_magnitude("radius", self.radius, "m")
         self.start_angle = float(as_float_array("start_angle", start_angle, ()))
+        angle = "a larger angle is a typo (near 1e308 it overflows)"
+        check_magnitude("start_angle", self.start_angle, "rad", angle)
         self.turns = float(as_float_array("turns", turns, ()))
+        check_magnitude("turns", self.turns, "turns", angle)
         if self.turns == 0.0:
             raise InvalidInputError("turns must be non-zero, got 0")
         if basis is None:
@@ -137,11 +155,11 @@ class Line(Path):
     """
 
     def __init__(self, start: ArrayLike, end: ArrayLike) -> None:
-        self.start = readonly(as_float_array("start", start, (None,)))
+        self.start = readonly(_coordinates("start", start, (None,)))
         self.dim = int(self.start.size)
         if self.dim not in (2, 3):
             raise InvalidInputError(f"start must have 2 or 3 entries, got {self.dim}")
-        self.end = readonly(as_float_array("end", end, (self.dim,)))
+        self.end = readonly(_coordinates("end", end, (self.dim,)))
         self._delta = readonly(self.end - self.start)
         _nonzero_norm("end - start", self._delta)
 
@@ -177,7 +195,7 @@ class Waypoints(Path):
     """
 
     def __init__(self, points: ArrayLike) -> None:
-        self.points = readonly(as_float_array("points", points))
+        self.points = readonly(_coordinates("points", points, None))
         if self.points.ndim != 2 or self.points.shape[0] < 2 or self.points.shape[1] not in (2, 3):
             raise InvalidInputError(
                 "points must be a list of at least 2 points of 2 or 3 coordinates each, got "

@@ -14,7 +14,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..exceptions import InvalidInputError
-from ..validation import FloatArray, as_float_array, as_positive_float, readonly
+from ..validation import FloatArray, as_float_array, as_positive_float, check_time, readonly
 
 
 class TimingLaw(ABC):
@@ -59,6 +59,7 @@ class Trapezoidal(TimingLaw):
 
     def __init__(self, duration: float, acceleration_time: float) -> None:
         self.duration = as_positive_float("duration", duration)
+        check_time("duration", self.duration)
         self.acceleration_time = as_positive_float("acceleration_time", acceleration_time)
         if self.acceleration_time > self.duration / 2.0:
             raise InvalidInputError(
@@ -67,6 +68,11 @@ class Trapezoidal(TimingLaw):
             )
         self.peak_rate = 1.0 / (self.duration - self.acceleration_time)  # [1/s]
         self.peak_acceleration = self.peak_rate / self.acceleration_time  # [1/s²]
+        if not np.isfinite(self.peak_acceleration):  # t_a of 1e-310 s: 0·inf in s(t)
+            raise InvalidInputError(
+                f"acceleration_time = {acceleration_time!r} s is too short: the progress's "
+                f"acceleration 1 / ((T - t_a) t_a) overflows; give at least 1e-300 s"
+            )
         T, ta, v = self.duration, self.acceleration_time, self.peak_rate
         # ṡ is piecewise linear through these knots; per segment (before 0, the three phases,
         # after T) its start time, s and ṡ there, for progress_and_rate.
@@ -128,6 +134,7 @@ class Quintic(TimingLaw):
 
     def __init__(self, duration: float) -> None:
         self.duration = as_positive_float("duration", duration)
+        check_time("duration", self.duration)  # T² of 1e200 s overflows
 
     def __repr__(self) -> str:
         return f"Quintic(duration={self.duration})"
