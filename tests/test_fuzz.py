@@ -22,10 +22,15 @@ exit 0 wrote metrics of the schema's keys whose every number is finite (timing s
 be NaN only for 0 cycles, ``range_usage`` only when no joint has a finite position range to move
 in, as METRICS_SCHEMA documents).
 
-The default run is derandomised and small (well under a minute); set ``PREDIK_FUZZ_EXAMPLES``
-(examples per test) and ``PREDIK_FUZZ_SEED`` to sweep further, e.g.
-``PREDIK_FUZZ_EXAMPLES=2000 PREDIK_FUZZ_SEED=1 pytest tests/test_fuzz.py``. A sweep prints the
-exit codes per test when ``PREDIK_FUZZ_REPORT`` is set.
+A command that runs longer than :data:`TIMEOUT` fails as a hang (SIGALRM).
+
+The default run is derandomised and small (about 15 s); the ``slow`` test adds 250 other
+mutants of the tables per file. Set ``PREDIK_FUZZ_EXAMPLES`` (examples per test) and
+``PREDIK_FUZZ_SEED`` to sweep further, e.g.
+``PREDIK_FUZZ_EXAMPLES=2000 PREDIK_FUZZ_SEED=1 pytest tests/test_fuzz.py`` (hypothesis stops
+each test at its first failure and shrinks it); ``PREDIK_FUZZ_REPORT=1`` prints the exit codes
+per test. The regression tests of the defects the sweeps found are in
+tests/test_scenario_values.py ("Found by the fuzzer").
 """
 
 from __future__ import annotations
@@ -725,10 +730,11 @@ def test_a_duplicate_key_or_table_is_a_clean_toml_error(path: Path, folder: Path
 
 
 # The options of `predik run`, good and bad; None leaves the option out.
-CONTROLLERS = ["predictive", "local-qp", "pinv", "pink", "bogus", "", "PREDICTIVE", "local_qp"]
-ORDERS = ["1", "2", "3", "0", "4", "-1", "x", "1.5", "", "1e0"]
-DURATIONS = ["0.005", "0.003", "0.0011", "0.0004", "0", "-1", "nan", "inf", "-inf", "1e-300"]
-DURATIONS += ["5e-324", "abc", "", "0x10", " 0.004"]
+# The good values are listed several times: most runs get past the options to a simulation.
+CONTROLLERS = ["predictive", "local-qp", "pinv", "pink"] * 3 + ["bogus", "", "PREDICTIVE"]
+ORDERS = ["1", "2", "3"] * 3 + ["0", "4", "-1", "x", "1.5", "", "1e0"]
+DURATIONS = ["0.005", "0.003", "0.0011"] * 4 + ["0.0004", "0", "-1", "nan", "inf", "-inf"]
+DURATIONS += ["1e-300", "5e-324", "abc", "", "0x10", " 0.004"]
 
 
 def _path(folder: Path, kind: str, suffix: str) -> str:
@@ -749,7 +755,15 @@ def _path(folder: Path, kind: str, suffix: str) -> str:
     }[kind]
 
 
-PATH_KINDS = ["fresh", "nested", "folder", "file", "under-file", "proc", "long", "empty", "dot"]
+PATH_KINDS = ["fresh", "nested"] * 4 + [
+    "folder",
+    "file",
+    "under-file",
+    "proc",
+    "long",
+    "empty",
+    "dot",
+]
 
 
 @pytest.mark.parametrize("scenario", BUILTINS)

@@ -186,11 +186,12 @@ LINE_TOML = (
         ('[controller]\ngrid = { step_starts = "0,1" }\n', "step_starts must hold numbers"),
     ],
 )
-def test_predik_run_refuses_a_bad_file_without_a_traceback(extra: str, message: str) -> None:
-    runner = CliRunner()
-    with runner.isolated_filesystem():
-        Path("s.toml").write_text(LINE_TOML + extra, encoding="utf-8")
-        result = runner.invoke(main, ["run", "s.toml", "--duration", "0.01"])
+def test_predik_run_refuses_a_bad_file_without_a_traceback(
+    extra: str, message: str, tmp_path: Path
+) -> None:
+    path = tmp_path / "s.toml"
+    path.write_text(LINE_TOML + extra, encoding="utf-8")
+    result = CliRunner().invoke(main, ["run", str(path), "--duration", "0.01"])
     assert result.exit_code == 1, result.output
     assert isinstance(result.exception, SystemExit)
     assert message in " ".join(result.output.split())
