@@ -135,7 +135,7 @@ def print_metrics(rows: Iterable[RunMetrics], title: str) -> None:
     out = stdout_console()
     for table in metrics_tables(rows, title, out.width):
         out.print(table)
-    out.print(escape(TABLE_CAPTION), style="dim")
+    out.print(escape(TABLE_CAPTION), style="dim", highlight=False)
 
 
 def write_json(path: str | Path, data: Any) -> Path:
