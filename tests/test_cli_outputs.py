@@ -219,4 +219,6 @@ def test_ctrl_c_during_start_up_gives_no_traceback(tmp_path: Path, after: float)
     code, err, seconds = interrupt(["compare", "panda-circle", "--out", "x"], after, tmp_path)
     assert "Traceback" not in err
     assert code == 130, err
-    assert seconds < 2.0
+    # At 0.8 s a fast machine may already simulate: the figures of what is complete are drawn
+    # before the exit (about 2 s for the Panda's), so the bound is loose.
+    assert seconds < 10.0
