@@ -160,7 +160,7 @@ def test_scenario_files_set_the_velocity_rate_limit(tmp_path: Path) -> None:
     assert scenario.velocity_rate_limit
     assert scenario.make_controller("predictive", 1).config.rate_limit
     assert not scenario.make_controller("predictive", 2).config.rate_limit  # k = 1 only
-    assert json.loads(json.dumps(scenario.paper_claims)) is False
+    assert scenario.paper_claims is False
 
 
 @pytest.mark.slow

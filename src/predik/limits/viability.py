@@ -83,9 +83,9 @@ def viability_rows(
     if isinstance(segments, bool) or not isinstance(segments, int) or segments < 1:
         raise InvalidInputError(f"segments must be a positive integer, got {segments!r}")
     b_c = np.array([model.grid.control_horizon])
-    at_end = [joint_response(k, d, b_c, model.grid.control_ends, model.grid.tail) for d in range(k)]
     if k == 1:  # the joints stop at b_c: the state bounds there are the viability rows
         return []
+    at_end = [joint_response(k, d, b_c, model.grid.control_ends, model.grid.tail) for d in range(k)]
     # q(b_c) and q̇(b_c) of every joint: L ξ0 + F u, rows per joint (the model's orderings).
     (L_q, F_q), (L_v, F_v) = ((stack_free_response(L, n), np.kron(F, np.eye(n))) for L, F in at_end)
     q_lo, q_hi = bounds.of(0)

@@ -347,14 +347,26 @@ def _option_tables(options: Table) -> Table:
     return dict(options)
 
 
-def _build_robot(table: Table) -> tuple[Robot, JointBounds | None]:
-    kind = text(table, "type", "[robot]", "planar")
-    entry = _REGISTERED_ROBOT_TYPES.get(kind) or _ROBOT_TYPES.get(kind)
+def _typed_builder(
+    table: Table, what: str, default: str, builtin: Mapping[str, Any], registered: Mapping[str, Any]
+) -> tuple[Any, Table]:
+    """The builder of ``table["type"]`` (a user's registered type first) and the other keys.
+
+    Raises:
+        ScenarioError: An unknown type, with the available ones listed.
+    """
+    kind = text(table, "type", f"[{what}]", default)
+    entry = registered.get(kind) or builtin.get(kind)
     if entry is None:
-        available = sorted(names(_ROBOT_TYPES, _REGISTERED_ROBOT_TYPES))
-        raise ScenarioError(f"unknown robot type {kind!r}; available: {', '.join(available)}")
-    builder = resolve(entry, f"robot type {kind!r}")
-    return builder({k: v for k, v in table.items() if k != "type"})
+        available = sorted(names(builtin, registered))
+        raise ScenarioError(f"unknown {what} type {kind!r}; available: {', '.join(available)}")
+    return resolve(entry, f"{what} type {kind!r}"), {k: v for k, v in table.items() if k != "type"}
+
+
+def _build_robot(table: Table) -> tuple[Robot, JointBounds | None]:
+    builder, rest = _typed_builder(table, "robot", "planar", _ROBOT_TYPES, _REGISTERED_ROBOT_TYPES)
+    robot: tuple[Robot, JointBounds | None] = builder(rest)
+    return robot
 
 
 def _planar(table: Table) -> tuple[Robot, JointBounds | None]:
@@ -439,13 +451,9 @@ def path_keys(table: Table, where: str = "[task]") -> tuple[str, ...]:
 
 
 def _build_task(table: Table, robot: Robot) -> Task:
-    kind = text(table, "type", "[task]", "position")
-    entry = _REGISTERED_TASK_TYPES.get(kind) or _TASK_TYPES.get(kind)
-    if entry is None:
-        available = sorted(names(_TASK_TYPES, _REGISTERED_TASK_TYPES))
-        raise ScenarioError(f"unknown task type {kind!r}; available: {', '.join(available)}")
-    builder = resolve(entry, f"task type {kind!r}")
-    return builder({k: v for k, v in table.items() if k != "type"}, robot)
+    builder, rest = _typed_builder(table, "task", "position", _TASK_TYPES, _REGISTERED_TASK_TYPES)
+    task: Task = builder(rest, robot)
+    return task
 
 
 def _position_task(table: Table, robot: Robot) -> Task:
