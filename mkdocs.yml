@@ -60,6 +60,10 @@ nav:
   - Design and readings of the paper: design.md
   - Architecture: architecture.md
   - Scenario files: scenarios.md
+  - Viewer: viewer.md
+  - Real time and robot bridges: realtime.md
+  - Servo mode (streamed targets): servo.md
+  - Physics plant (MuJoCo) and mink: mujoco.md
   - Performance: performance.md
   - Robustness: robustness.md
   - Derivations and notation: derivations.md
@@ -70,6 +74,7 @@ nav:
       - predik.qp: api/qp.md
       - predik.tasks: api/tasks.md
       - predik.limits: api/limits.md
+      - predik.collision: api/collision.md
       - predik.costs: api/costs.md
       - predik.robots: api/robots.md
       - predik.scenarios: api/scenarios.md

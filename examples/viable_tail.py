@@ -11,8 +11,8 @@ Prints and writes OUT_DIR/viable_tail.md (default OUT_DIR: viable-tail):
   narrowed so that the circle pulls it onto its lower limit, and ``ur5-line`` (these need the
   [robots] extra; skipped without it);
 
-each with the zero and the viable tail, with DAQP's default primal tolerance and with 1e-9
-(the default lets a bound be exceeded by ~3e-7 rad where a joint rests on it). Then the
+each with the zero and the viable tail, with predik's DAQP primal tolerance (1e-9) and with
+DAQP's own 1e-6 (which lets a bound be exceeded by ~3e-7 rad where a joint rests on it). Then the
 joint-limit demonstration: a 3-link arm whose base joint the path pulls onto its upper limit,
 run by the predictive controller and by the local QP (k = 2); OUT_DIR/joint_limit.png shows
 that joint's q, q̇, q̈ (docs/figures/viable-tail/joint_limit.png is a copy).
@@ -40,10 +40,10 @@ from predik.scenarios.scenario import Scenario
 from predik.simulation.metrics import joint_profiles
 from predik.timegrid import Tail
 
-EXACT = {"primal_tol": 1e-9}
-"""DAQP settings that keep the bounds to rounding error (the default tolerance lets a joint
-resting on a bound exceed it by ~3e-7 rad)."""
-TOLERANCES: tuple[tuple[str, dict[str, float]], ...] = (("default", {}), ("1e-9", EXACT))
+LOOSE = {"primal_tol": 1e-6}
+"""DAQP's own primal tolerance (predik's default is 1e-9): a joint resting on a bound may
+exceed it by ~3e-7 rad."""
+TOLERANCES: tuple[tuple[str, dict[str, float]], ...] = (("1e-9", {}), ("1e-6", LOOSE))
 
 # The joint-limit demonstration: a 3-link arm (unit links) whose base joint may turn 0.5 rad;
 # the path would take it to 0.7 rad (measured with a wide range), so it meets its limit at
@@ -108,7 +108,7 @@ def mirrored_start(scenario: Scenario) -> np.ndarray:
 def paper_cases() -> Iterator[tuple[str, Scenario, tuple[int, ...]]]:
     """(case, scenario, orders) of a-c: the built-in and its three variations."""
     scenario = predik.get_builtin("paper-planar4")
-    yield "a. paper-planar4", scenario, (2, 1)
+    yield "a. paper-planar4", scenario, (2, 1, 3)
     for acceleration in (0.3, 1.0):
         reference = predik.CartesianReference(
             predik.Circle([0.0, 2.0], 1.0), predik.Trapezoidal(3.0, acceleration)
@@ -117,13 +117,13 @@ def paper_cases() -> Iterator[tuple[str, Scenario, tuple[int, ...]]]:
         yield (
             f"b. acceleration phase {acceleration} s",
             dataclasses.replace(scenario, task=task),
-            (2, 1),
+            (2, 1, 3),
         )
     q0 = mirrored_start(scenario)
     yield (
         f"c. other branch, q0 = {np.array2string(q0, precision=4)}",
         dataclasses.replace(scenario, q0=q0),
-        (2, 1),
+        (2, 1, 3),
     )
 
 
@@ -139,11 +139,11 @@ def robot_cases() -> Iterator[tuple[str, Scenario, tuple[int, ...]]]:
     narrow = dataclasses.replace(
         panda, bounds=dataclasses.replace(panda.bounds, position_min=lower)
     )
-    yield "d. panda-circle, Table 1 grid", with_grid(panda, table1), (2,)
-    yield "d. panda-circle, 4-step grid", with_grid(panda, four_steps), (2,)
-    yield "d. panda-circle q4 ≥ -2.95, Table 1 grid", with_grid(narrow, table1), (2,)
-    yield "d. panda-circle q4 ≥ -2.95, 4-step grid", with_grid(narrow, four_steps), (2,)
-    yield "d. ur5-line, Table 1 grid", with_grid(predik.get_builtin("ur5-line"), table1), (2,)
+    yield "d. panda-circle, Table 1 grid", with_grid(panda, table1), (2, 3)
+    yield "d. panda-circle, 4-step grid", with_grid(panda, four_steps), (2, 3)
+    yield "d. panda-circle q4 ≥ -2.95, Table 1 grid", with_grid(narrow, table1), (2, 3)
+    yield "d. panda-circle q4 ≥ -2.95, 4-step grid", with_grid(narrow, four_steps), (2, 3)
+    yield "d. ur5-line, Table 1 grid", with_grid(predik.get_builtin("ur5-line"), table1), (2, 3)
 
 
 def levels_text(levels: dict[str, int]) -> str:
@@ -169,7 +169,8 @@ def measure(scenario: Scenario, order: int, duration: float | None) -> dict[str,
 
 
 TABLE_HEADER = (
-    "| case | k | tail | primal_tol | levels | violation q/q̇/q̈ [rad, /s, /s²] | "
+    "| case | k | tail | primal_tol | levels | "
+    "violation q/q̇/q̈(/q⃛ where jerk-bounded) [rad, /s, /s², /s³] | "
     "task error max [m] | task delay [s] | peak abs q̈ [rad/s²] | control RMS | "
     "median cycle [µs] |"
 )
@@ -206,7 +207,7 @@ def joint_limit_scenario(
 
     Args:
         grid: The predictive grid; default Table 1's with the viable tail.
-        settings: DAQP settings; default :data:`EXACT`.
+        settings: DAQP settings; default predik's.
     """
     robot = predik.PlanarArm([1.0, 1.0, 1.0])
     bounds = predik.JointBounds.symmetric(
@@ -218,7 +219,7 @@ def joint_limit_scenario(
         robot, predik.CartesianReference(line, predik.Trapezoidal(LIMIT_TASK, 0.5))
     )
     task.check_workspace()
-    settings = dict(EXACT if settings is None else settings)
+    settings = {} if settings is None else dict(settings)
     tuning = Tuning(
         sample_time=1e-3, input_weight=5e-3, range_reference=q0, solver_settings=settings
     )
@@ -250,7 +251,7 @@ def limit_oscillation(
     """
     profiles = joint_profiles(result.log)
     q, v = profiles[0][:-1, joint], profiles[1][:-1, joint]
-    a = profiles[2][:, joint]
+    a = profiles[2][: q.size, joint]  # k = 3 logs q̈ at every sample, k = 2 per interval
     time = result.log.time[: q.size]
     gap = upper - q
     last = time >= time[-1] - 0.5
@@ -271,35 +272,61 @@ def limit_oscillation(
 def joint_limit_runs(
     duration: float | None,
 ) -> list[tuple[str, predik.RunResult, Scenario, bool]]:
-    """(label, result, scenario, drawn) of the demonstration's controllers (k = 2)."""
+    """(label, result, scenario, drawn) of the demonstration's controllers (k = 2, and the
+    viable tail at k = 3 too)."""
     viable = predik.TimeGrid.table1(1e-3, tail="viable")
-    runs = [
-        ("local QP", joint_limit_scenario(), "local-qp", True),
-        ("predictive, viable tail, Table 1", joint_limit_scenario(viable), "predictive", True),
+    four_steps = predik.TimeGrid.growing(1e-3, 4, 8.0, tail="viable")
+    runs: list[tuple[str, Scenario, str, bool, int]] = [
+        ("local QP", joint_limit_scenario(), "local-qp", True, 2),
+        ("predictive, viable tail, Table 1", joint_limit_scenario(viable), "predictive", True, 2),
         (
             "predictive, viable tail, 4-step grid",
-            joint_limit_scenario(predik.TimeGrid.growing(1e-3, 4, 8.0, tail="viable")),
+            joint_limit_scenario(four_steps),
             "predictive",
             True,
+            2,
         ),
         (
             "predictive, zero tail, Table 1",
             joint_limit_scenario(predik.TimeGrid.table1(1e-3)),
             "predictive",
             True,
+            2,
         ),
         (
-            "predictive, viable tail, Table 1, default primal_tol",
-            joint_limit_scenario(viable, {}),
+            "predictive, viable tail, Table 1, DAQP's primal_tol 1e-6",
+            joint_limit_scenario(viable, LOOSE),
             "predictive",
             False,
+            2,
+        ),
+        (
+            "k = 3 predictive, viable tail, Table 1",
+            joint_limit_scenario(viable),
+            "predictive",
+            False,
+            3,
+        ),
+        (
+            "k = 3 predictive, viable tail, 4-step grid",
+            joint_limit_scenario(four_steps),
+            "predictive",
+            False,
+            3,
+        ),
+        (
+            "k = 3 predictive, zero tail, Table 1",
+            joint_limit_scenario(predik.TimeGrid.table1(1e-3)),
+            "predictive",
+            False,
+            3,
         ),
     ]
     out = []
-    for label, scenario, kind, drawn in runs:
+    for label, scenario, kind, drawn, order in runs:
         result = predik.simulate(
-            scenario.make_controller(kind, 2),
-            scenario.initial_state(2),
+            scenario.make_controller(kind, order),
+            scenario.initial_state(order),
             LIMIT_RUN if duration is None else min(duration, LIMIT_RUN),
         )
         out.append((label, result, scenario, drawn))
@@ -358,7 +385,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         print("panda-circle, ur5-line: skipped (needs the [robots] extra)")
     reversals = " | ".join(f"q̇ reversals within {band * 1e3:g} mrad" for band in BANDS)
     header = (
-        "| controller (k = 2) | levels | violation q [rad] | task error max [m] | "
+        "| controller | levels | violation q [rad] | task error max [m] | "
         f"overshoot [rad] | {reversals} | arrival [s] | final gap [rad] | "
         "rest abs q̇ [rad/s] | rest abs q̈ [rad/s²] |"
     )

@@ -176,7 +176,9 @@ def test_import_predik_does_not_import_pinocchio() -> None:
         scenario = predik.get_builtin("paper-planar4")
         names = dir(predik)
         print(json.dumps({
-            "loaded": sorted(m for m in ("pinocchio", "pink") if m in sys.modules),
+            "loaded": sorted(
+                m for m in ("pinocchio", "pink", "mujoco", "mink") if m in sys.modules
+            ),
             "listed": [n for n in ("PinocchioRobot", "PinkController") if n in names],
             "kinds": list(predik.scenarios.controller_kinds()),
         }))
@@ -184,7 +186,7 @@ def test_import_predik_does_not_import_pinocchio() -> None:
     )
     assert found["loaded"] == []
     assert found["listed"] == ["PinocchioRobot", "PinkController"]
-    expected = ["predictive", "local-qp", "pinv"] + (["pink"] if HAS_PINOCCHIO else [])
+    expected = ["predictive", "local-qp", "pinv"] + (["pink", "mink"] if HAS_PINOCCHIO else [])
     assert found["kinds"] == expected
 
 
@@ -239,7 +241,8 @@ def test_the_robots_extra_entries_are_imported_on_first_use() -> None:
     )
     assert found["robot"] == "PinocchioRobot"
     assert found["task"] == "_PoseTaskWithStart"
-    assert found["peers"] == [["pink", 1]]
+    mink = find_spec("mink") is not None and find_spec("mujoco") is not None
+    assert found["peers"] == [["pink", 1]] + ([["mink", 1]] if mink else [])
     assert found["planar_peers"] == []
 
 
@@ -326,8 +329,8 @@ def test_predik_entries_are_tables_and_registering_touches_only_the_users_own(
 ) -> None:
     from predik.scenarios import loader, scenario
 
-    assert list(scenario._CONTROLLERS) == ["predictive", "local-qp", "pinv", "pink"]
-    assert list(scenario._PEERS) == ["pink"]
+    assert list(scenario._CONTROLLERS) == ["predictive", "local-qp", "pinv", "pink", "mink"]
+    assert list(scenario._PEERS) == ["pink", "mink"]
     assert list(loader._ROBOT_TYPES) == ["planar", "urdf"]
     assert list(loader._TASK_TYPES) == ["position", "pose"]
     for module, name in (

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import os
 import subprocess
 import sys
@@ -120,3 +121,7 @@ def test_quick_bench_through_the_cli(tmp_path: Path, monkeypatch: pytest.MonkeyP
         expected = viable["cycle_time_s"][key] / zero["cycle_time_s"][key]
         assert viable["ratio_to_zero_tail"][key] == pytest.approx(expected)
     assert (tmp_path / "bench_scaling.png").stat().st_size > 10_000
+    if importlib.util.find_spec("pinocchio") is not None:  # the fallback levels on the Panda
+        levels = {(row["case"], row["level"]): row for row in data["fallback_levels"]}
+        assert levels["fast-circle", "scaled"]["cycles"] > 500
+        assert levels["beyond-bound", "task_relaxed"]["solves_median"] == 3

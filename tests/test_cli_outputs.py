@@ -113,7 +113,7 @@ def test_one_failing_output_loses_nothing_else(tmp_path: Path, monkeypatch) -> N
     assert "No space left on device" in result.output
     assert (tmp_path / "run.npz").is_file()
     assert sorted(p.name for p in (tmp_path / "plots").iterdir()) == sorted(
-        ["positions.png", "velocities.png", "accelerations.png", "task_error.png"]
+        ["positions.png", "velocities.png", "accelerations.png", "task_error.png", "arm.png"]
     )
 
 

@@ -25,7 +25,7 @@ from predik.scenarios import get_builtin, load_scenario
 
 EXAMPLES = Path(__file__).parents[1] / "examples"
 # Extra arguments that shorten an example's runs (its numbers are then not the task's).
-SHORT_RUNS = {"viable_tail.py": ("--duration", "0.2")}
+SHORT_RUNS = {"viable_tail.py": ("--duration", "0.2"), "teleop.py": ("--duration", "0.2")}
 
 
 @pytest.mark.slow
@@ -38,6 +38,14 @@ SHORT_RUNS = {"viable_tail.py": ("--duration", "0.2")}
         ("fast_circle.py", "out/time_scaling.png"),
         ("compare_paper.py", "out/metrics.md"),
         ("viable_tail.py", "out/joint_limit.png"),
+        pytest.param(
+            "teleop.py",
+            "out/teleop.png",
+            marks=pytest.mark.skipif(
+                find_spec("pinocchio") is None or find_spec("ruckig") is None,
+                reason="needs the [robots] and [servo] extras",
+            ),
+        ),
     ],
 )
 def test_example_runs(

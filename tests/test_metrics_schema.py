@@ -157,7 +157,17 @@ def test_schema_is_generated_from_the_records() -> None:
     assert set(METRICS_SCHEMA["required"]) == set(hints) - {
         "orientation_error_max",
         "orientation_error_rms",
+        "realtime",
+        "target_error_max",
+        "target_error_rms",
+        "plant",
+        "torque_peak_ratio",
+        "command_tracking_error_max",
     }
+    # The jerk's violation is there only where a jerk bound is.
+    violation = properties["violation"]
+    assert "jerk" in violation["properties"]
+    assert "jerk" not in violation["required"]
     assert metrics_schema() == METRICS_SCHEMA
     # Units are in the descriptions of the fields.
     assert properties["task_error_max"]["description"].endswith("[m].")
@@ -214,12 +224,15 @@ def test_pose_task_metrics_carry_the_orientation_keys() -> None:
     metrics = simulate(controller, scenario.initial_state(2), 0.05).metrics
     assert violations(metrics, METRICS_SCHEMA) == []
     assert math.isfinite(metrics["orientation_error_max"])
-    assert list(metrics)[-4:] == [
+    assert list(metrics)[-6:] == [
         "orientation_error_max",
         "orientation_error_rms",
         "interrupted",
         "saturated_cycles",
+        "assumed_bounds",
+        "plant",
     ]
+    assert metrics["plant"] == "integrator"
 
 
 def sample_metrics() -> list[RunMetrics]:
@@ -232,8 +245,11 @@ def sample_metrics() -> list[RunMetrics]:
 def test_one_renderer_gives_the_cli_table_and_the_markdown() -> None:
     metrics = sample_metrics()
     cells = render_metrics(metrics)
-    shown = [c.label for c in TABLE_COLUMNS if not c.label.startswith("orientation")]
-    assert list(cells.headers) == shown  # a position task: no orientation column
+    plant = ("peak |τ|", "command tracking")  # physics plants only
+    shown = [
+        c.label for c in TABLE_COLUMNS if not c.label.startswith(("orientation", "target", *plant))
+    ]
+    assert list(cells.headers) == shown  # a position task, no stream: no orientation, no target
     assert len(cells.rows) == 2
     assert all(len(row) == len(cells.headers) for row in cells.rows)
     # Markdown: the same headers and cells, "|" escaped.
@@ -300,5 +316,5 @@ def test_cli_run_prints_the_table_of_the_renderer(tmp_path: Path) -> None:
     result = CliRunner().invoke(main, ["run", str(scenario), "--duration", "0.05"])
     assert result.exit_code == 0, result.output
     for column in TABLE_COLUMNS:
-        if not column.label.startswith("orientation"):  # pose tasks only
+        if not column.label.startswith(("orientation", "target")):  # pose tasks, streams only
             assert column.label.split(" ")[0] in result.output

@@ -88,7 +88,13 @@ def test_panda_circle_full_run_tracks_within_every_bound():
     log, metrics = result.log, result.metrics
     assert log.cycles_done == 4000
     assert_bounds_hold(log, scenario.bounds)
-    assert metrics["violation"] == {"position": 0.0, "velocity": 0.0, "acceleration": 0.0}
+    # The finite-difference jerk of the k = 2 command keeps the datasheet's bounds too.
+    assert metrics["violation"] == {
+        "position": 0.0,
+        "velocity": 0.0,
+        "acceleration": 0.0,
+        "jerk": 0.0,
+    }
     # Independent check: Pinocchio's model of the URDF and the circle written out here.
     model = raw_model("panda", ("panda_finger_joint1", "panda_finger_joint2"))
     p, R = raw_pose(model, "panda_hand_tcp", log.positions)

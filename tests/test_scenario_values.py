@@ -438,7 +438,13 @@ def test_a_sample_time_longer_than_the_first_step_is_refused(
         ("controller", {}, "start_tolerance", 0.0, "[controller] start_tolerance must be"),
         ("controller", {}, "relinearize", -1, "[controller] relinearize must be a non-negative"),
         ("controller", {}, "tail", "hlod", "[controller] tail must be one of"),
-        ("controller", {}, "grid", "tabel1", "[controller] grid must be 'table1', 'doubling'"),
+        (
+            "controller",
+            {},
+            "grid",
+            "tabel1",
+            "[controller] grid must be 'table1', 'four-step', 'doubling'",
+        ),
         ("controller", {}, "grid", {}, "[controller.grid] must give the keys of one grid form"),
         ("controller", {}, "grid", {"n_control": 4}, "must give the keys of one grid form"),
         ("controller.grid", {"controller": {"grid": {"factor": 2.0}}}, "n_control", 0, ">= 1"),
@@ -535,7 +541,7 @@ def test_locking_every_joint_says_none_is_left(chain: Path, locked: Any) -> None
         ({"locked_joints": {"j1": "x"}}, ("[robot] locked_joints.j1 must be a number", "'x'")),
         ({"locked_joints": {"j1": True}}, ("[robot] locked_joints.j1 must be a number", "True")),
         ({"locked_joints": {"j1": 5.0}}, ("locked_joints.j1 = 5.0 lies outside", "[-2.0, 2.0]")),
-        ({"active_joints": ["j1"]}, ("unknown key 'active_joints' in [robot]", "locked_joints")),
+        ({"free_joints": ["j1"]}, ("unknown key 'free_joints' in [robot]", "active_joints")),
         ({"end_effector": 3}, ("[robot] end_effector must be a string, got 3",)),
         ({"end_effector": "hand"}, ("end_effector frame 'hand' is not in", "tip")),
         ({"acceleration": 0.0}, ("acceleration bounds must be positive", "for joint 1")),
@@ -611,8 +617,8 @@ def test_the_start_search_accepts_the_start_tolerance() -> None:
     bounds = JointBounds.symmetric([-3.0, -3.0], [3.0, 3.0], velocity=1.0)
     far = [2.0 + 1e-6, 0.0]  # just beyond the reach of the stretched arm
     with pytest.raises(WorkspaceError, match=r"misses it by 1e-06 m \(tolerance 1e-10 m\)"):
-        closest_configuration(robot, far, bounds)
-    q = closest_configuration(robot, far, bounds, tolerance=1e-3)
+        closest_configuration(robot, far, bounds, tolerance=1e-10)
+    q = closest_configuration(robot, far, bounds)  # default: the controllers' start tolerance
     assert np.linalg.norm(robot.position(q) - far) <= 1e-3
 
 

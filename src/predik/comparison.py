@@ -5,7 +5,8 @@ pseudo-inverse (velocity level), and writes into a folder
 
 - ``metrics.json``: an array of one metrics object per run, each the same record as
   ``predik run --json`` writes (:class:`~predik.simulation.metrics.RunMetrics`; schema
-  :data:`COMPARISON_SCHEMA`);
+  :data:`COMPARISON_SCHEMA`), followed by one :class:`FailedRun` (``controller``, ``order``,
+  ``error``) per controller that could not run;
 - ``metrics.md``: the same as a Markdown table (the command line's table,
   :func:`~predik.simulation.metrics.render_metrics`), and on the paper's scenario (or a
   file with ``paper_claims = true``) the paper's claims as measured factors;
@@ -23,13 +24,14 @@ import json
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
-from .exceptions import InvalidInputError
+from .exceptions import InvalidInputError, PredikError
 from .scenarios.loader import load_scenario
-from .scenarios.scenario import Scenario, peer_baselines
+from .scenarios.scenario import Scenario, assumed_bounds_note, peer_baselines
 from .simulation.loop import RunResult, simulate
 from .simulation.metrics import METRICS_SCHEMA, TABLE_CAPTION, RunMetrics, render_metrics
+from .simulation.physics import PlantOptions, make_plant
 
 RunSpec = tuple[str, int]
 """``(controller kind, order k)``."""
@@ -52,14 +54,51 @@ FIGURES: tuple[str, ...] = (
 ComparisonProgress = Callable[[str, int, int], None]
 """``progress(run label, cycles done, cycles total)``."""
 
+
+class FailedRun(TypedDict):
+    """A controller of the comparison that could not run (built or started), and why.
+
+    Attributes:
+        scenario: Scenario name.
+        controller: Controller kind.
+        order: k.
+        error: The error it raised (a :class:`~predik.exceptions.PredikError`'s message).
+    """
+
+    scenario: str
+    controller: str
+    order: int
+    error: str
+
+
+FAILED_RUN_SCHEMA: dict[str, Any] = {
+    "type": "object",
+    "description": "A controller that could not run (built or started), and why.",
+    "properties": {
+        "scenario": {"type": "string", "description": "Scenario name."},
+        "controller": {"type": "string", "description": "Controller kind."},
+        "order": {"type": "integer", "description": "k: the command is q^(k)."},
+        "error": {"type": "string", "description": "Why it could not run."},
+    },
+    "required": ["scenario", "controller", "order", "error"],
+    "additionalProperties": False,
+}
+"""JSON Schema of a :class:`FailedRun` entry of ``metrics.json``."""
+
 COMPARISON_SCHEMA: dict[str, Any] = {
     "$schema": "https://json-schema.org/draft/2020-12/schema",
     "title": "predik compare metrics.json",
     "type": "array",
-    "items": {key: value for key, value in METRICS_SCHEMA.items() if key != "$schema"},
+    "items": {
+        "anyOf": [
+            {key: value for key, value in METRICS_SCHEMA.items() if key != "$schema"},
+            FAILED_RUN_SCHEMA,
+        ]
+    },
 }
 """JSON Schema of ``metrics.json``: an array of
-:data:`~predik.simulation.metrics.METRICS_SCHEMA`, one per run."""
+:data:`~predik.simulation.metrics.METRICS_SCHEMA`, one per run, then one
+:data:`FAILED_RUN_SCHEMA` per controller that could not run."""
 
 
 @dataclass
@@ -91,11 +130,21 @@ class Comparison:
         runs: The runs, in the order they were made.
         not_run: The runs asked for but not made, because the comparison was interrupted
             (Ctrl-C) during or before them.
+        failed: The controllers that could not run (their construction or start raised a
+            :class:`~predik.exceptions.PredikError`, e.g. a start pose beyond their tolerance
+            or a missing package), with the error; the others ran.
     """
 
     scenario: Scenario
     runs: list[ComparisonRun]
     not_run: list[RunSpec] = field(default_factory=list)
+    failed: list[FailedRun] = field(default_factory=list)
+
+    def failure_note(self) -> str:
+        """One line per controller that could not run ("" if every one ran)."""
+        return "\n".join(
+            f"{f['controller']} k={f['order']} could not run: {f['error']}" for f in self.failed
+        )
 
     @property
     def interrupted(self) -> bool:
@@ -134,18 +183,27 @@ def run_comparison(
     *,
     duration: float | None = None,
     progress: ComparisonProgress | None = None,
+    record_prediction: bool = False,
+    plant: PlantOptions | None = None,
 ) -> Comparison:
     """Simulate every ``(kind, order)`` of ``runs`` on the scenario.
 
     Args:
         scenario: A :class:`Scenario`, a built-in name or the path of a TOML file.
-        runs: ``(controller kind, order)`` pairs; default :data:`DEFAULT_RUNS` plus the peer
-            baselines that apply to the scenario (pink on URDF robots, when installed).
+        runs: ``(controller kind, order)`` pairs; default the scenario's
+            ``comparison_runs``, else :data:`DEFAULT_RUNS` plus the peer baselines that apply
+            to the scenario (pink on URDF robots, when installed).
         duration: Simulated time [s]; default the task's duration.
         progress: Called as ``progress(label, done, total)`` during each run.
+        record_prediction: Log each predictive cycle's predicted positions (for the viewer's
+            ghost path, :func:`~predik.simulation.simulate`).
+        plant: The plant every run's commands go to (the MuJoCo plant, noise, delay);
+            default the scenario's (:attr:`Scenario.plant`, the exact integrator).
 
     Ctrl-C (``KeyboardInterrupt``) stops the comparison: the run under way keeps its cycles
-    (marked interrupted), the later ones are listed in :attr:`Comparison.not_run`.
+    (marked interrupted), the later ones are listed in :attr:`Comparison.not_run`. A
+    controller that cannot be built or started (a :class:`~predik.exceptions.PredikError`)
+    is listed in :attr:`Comparison.failed` with its error, and the comparison goes on.
 
     Raises:
         ScenarioError: Unknown scenario name, unreadable or malformed file.
@@ -153,7 +211,7 @@ def run_comparison(
     """
     spec = load_scenario(scenario) if isinstance(scenario, str | Path) else scenario
     if runs is None:
-        runs = DEFAULT_RUNS + peer_baselines(spec)
+        runs = spec.comparison_runs or DEFAULT_RUNS + peer_baselines(spec)
     if not runs:
         raise InvalidInputError("runs must name at least one (controller, order) pair, got none")
     comparison = Comparison(spec, [])
@@ -161,17 +219,36 @@ def run_comparison(
         label = f"{kind} k={order}"
         callback = None if progress is None else _labelled(progress, label)
         try:
+            controller = spec.make_controller(kind, order)
+            xi0 = spec.initial_state(order)
+            robot = make_plant(
+                spec.plant if plant is None else plant,
+                spec.robot,
+                xi0,
+                controller.order,
+                controller.sample_time,
+            )
             result = simulate(
-                spec.make_controller(kind, order),
-                spec.initial_state(order),
+                controller,
+                xi0,
                 duration,
+                robot=robot,
                 scenario=spec.name,
                 progress=callback,
                 range_reference=spec.range_reference,
+                assumed_bounds=spec.assumed_bounds,
+                record_prediction=record_prediction,
             )
         except KeyboardInterrupt:  # while building a controller, before its first cycle
             comparison.not_run = list(runs[index:])
             break
+        except PredikError as error:
+            # Building or starting it failed (simulate raises only before its first cycle):
+            # the error is reported with the results of the others.
+            comparison.failed.append(
+                FailedRun(scenario=spec.name, controller=kind, order=order, error=str(error))
+            )
+            continue
         comparison.runs.append(ComparisonRun(kind, order, result))
         if result.interrupted:
             comparison.not_run = list(runs[index + 1 :])
@@ -279,12 +356,19 @@ def comparison_files(comparison: Comparison) -> list[ComparisonFile]:
     mark = " [interrupted]" if note else ""
 
     def write_json(path: Path) -> None:
-        path.write_text(json.dumps(metrics, indent=2) + "\n", encoding="utf-8")
+        entries = [*metrics, *comparison.failed]
+        path.write_text(json.dumps(entries, indent=2) + "\n", encoding="utf-8")
 
     def write_markdown(path: Path) -> None:
         text = metrics_markdown(
             metrics, title=f"{spec.name}: predictive vs local resolution", claims=spec.paper_claims
         )
+        assumed = assumed_bounds_note(spec.assumed_bounds)
+        if assumed:
+            text += f"\n{assumed[0].upper()}{assumed[1:]}\n"
+        failures = comparison.failure_note()
+        if failures:
+            text += "\nNot run:\n\n" + "".join(f"- {line}\n" for line in failures.splitlines())
         path.write_text(f"{note}\n\n{text}" if note else text, encoding="utf-8")
 
     files: list[ComparisonFile] = [("metrics.json", write_json), ("metrics.md", write_markdown)]
@@ -319,11 +403,12 @@ def comparison_files(comparison: Comparison) -> list[ComparisonFile]:
         )
         files.append((name, _figure(_profiles(present, spec, derivative, title))))
     runs = [(r.label, r.kind, r.result.log) for r in comparison.runs]
+    what = "pose" if spec.task.orientation_rows else "position"
     files.append(
         (
             "task_error.png",
             _figure(
-                lambda: _task_errors(runs, spec, f"{spec.name}: end-effector position error{mark}")
+                lambda: _task_errors(runs, spec, f"{spec.name}: end-effector {what} error{mark}")
             ),
         )
     )
@@ -353,7 +438,7 @@ def _profiles(
     def draw() -> Any:
         from .plots.comparison import profile_comparison_figure
 
-        return profile_comparison_figure(present, spec.bounds, derivative, title)[0]
+        return profile_comparison_figure(present, spec.bounds, derivative, title, spec.robot)[0]
 
     return draw
 

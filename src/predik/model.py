@@ -12,7 +12,10 @@ closed form
         + \sum_{i=1}^{c} u_i\,\frac{(\tau-b_{i-1})_+^{k-d} - (\tau-b_i)_+^{k-d}}{(k-d)!},
 
 which is eqs. (18)–(23) evaluated exactly (no matrix exponential). With the ``"hold"`` tail the
-last step never ends, so its second term is dropped. For ``d = k`` the input itself is returned,
+last step never ends, so its second term is dropped. With the ``"viable"`` tail at k = 3 and a
+``tail_pole`` p, the joints are predicted to brake after the control horizon, under
+:math:`q^{(3)} = -p^2 \dot q - 2 p \ddot q` (:func:`braking_flow`; docs/design.md, "The
+viable tail"). For ``d = k`` the input itself is returned,
 as a left limit: at a step end :math:`b_i` the value is :math:`u_i` (docs/design.md,
 "Task instants").
 
@@ -37,7 +40,12 @@ from .validation import FloatArray, as_float_array, as_order, readonly
 
 
 def joint_response(
-    order: int, derivative: int, times: FloatArray, control_ends: FloatArray, tail: Tail
+    order: int,
+    derivative: int,
+    times: FloatArray,
+    control_ends: FloatArray,
+    tail: Tail,
+    tail_pole: float | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Prediction matrices of one joint: ``q^(d)(times) = L ξ_joint + F u_joint``.
 
@@ -46,11 +54,15 @@ def joint_response(
         derivative: Derivative d, ``0 <= d <= k``.
         times: Instants relative to t0 [s], shape ``(p,)``, non-negative.
         control_ends: Step ends ``b_1 … b_c`` [s], shape ``(c,)``.
-        tail: ``"zero"`` or ``"hold"``.
+        tail: ``"zero"``, ``"hold"`` or ``"viable"`` (zero input after ``b_c``, unless k = 3
+            and ``tail_pole`` is given: then the brake of :func:`braking_flow`).
+        tail_pole: The brake's pole p > 0 [1/s] (``"viable"``, k = 3 only).
 
     Returns:
         ``(L, F)`` with shapes ``(p, k)`` and ``(p, c)``.
     """
+    if tail == "viable" and order == 3 and tail_pole is not None:
+        return _braked_response(derivative, times, control_ends, tail_pole)
     k, d = order, derivative
     if not 0 <= d <= k:
         raise InvalidInputError(f"derivative must be in 0..{k}, got {d}")
@@ -77,6 +89,65 @@ def joint_response(
     return L, F
 
 
+def braking_flow(pole: FloatArray, after: FloatArray) -> FloatArray:
+    r"""The k = 3 brake's motion as a linear map of the state it starts from.
+
+    Under :math:`q^{(3)} = -p^2 \dot q - 2 p \ddot q` (critically damped) from
+    :math:`(q, \dot q, \ddot q)`, with :math:`s = e^{-pt}`:
+
+    .. math::
+
+        \dot q(t) &= s\,(\dot q + (\ddot q + p \dot q)\,t), \qquad
+        \ddot q(t) = s\,(\ddot q - p(\ddot q + p \dot q)\,t),\\
+        q(t) &= q + \dot q\,\frac{1 - s}{p} + (\ddot q + p\dot q)\,\frac{1 - s(1 + pt)}{p^2},
+        \qquad q(\infty) = q + \frac{2 \dot q}{p} + \frac{\ddot q}{p^2}.
+
+    Args:
+        pole: p > 0 per joint [1/s], ``(n,)``.
+        after: t ≥ 0 since the brake began, per instant and joint [s], ``(m, n)``; ``inf``
+            for rest.
+
+    Returns:
+        ``(m, 4, 3, n)``: entry ``[i, d, r, j]`` maps state entry r (q, q̇, q̈) of joint j to its
+        d-th derivative (q, q̇, q̈, jerk) at ``after[i, j]``.
+    """
+    p, t = pole, after
+    at_rest = np.isinf(t)
+    pt = np.where(at_rest, 0.0, p * t)
+    s = np.where(at_rest, 0.0, np.exp(-pt))
+    one, zero = np.ones_like(s), np.zeros_like(s)
+    t_finite = np.where(at_rest, 0.0, t)
+    drift = (1.0 - s * (1.0 + pt)) / p  # the velocity-coupled part of q(t), times p
+    response = np.array(
+        [
+            [one, (1.0 - s) / p + drift, drift / p],
+            [zero, s * (1.0 + pt), s * t_finite],
+            [zero, -(p**2) * s * t_finite, s * (1.0 - pt)],
+            [zero, -(p**2) * s * (1.0 - pt), -p * s * (2.0 - pt)],
+        ]
+    )  # (4, 3, m, n)
+    return np.moveaxis(response, 2, 0)
+
+
+def _braked_response(
+    derivative: int, times: FloatArray, control_ends: FloatArray, pole: float
+) -> tuple[FloatArray, FloatArray]:
+    """:func:`joint_response` for k = 3 with the brake after ``b_c``.
+
+    Up to ``b_c`` the staircase's closed form, after it :func:`braking_flow` of the state at
+    ``b_c``.
+    """
+    L, F = joint_response(3, derivative, times, control_ends, "zero")
+    b_c = control_ends[-1]
+    after = times > b_c * (1.0 + 1e-12)
+    if after.any():
+        start = [joint_response(3, r, np.array([b_c]), control_ends, "zero") for r in range(3)]
+        flow = braking_flow(np.array([pole]), (times[after] - b_c)[:, None])[:, derivative, :, 0]
+        L[after] = flow @ np.vstack([L_r for L_r, _ in start])  # (m, 3) @ (3, k)
+        F[after] = flow @ np.vstack([F_r for _, F_r in start])  # (m, 3) @ (3, c)
+    return L, F
+
+
 def stack_free_response(L_joint: FloatArray, n_joints: int) -> FloatArray:
     """Whole-arm L from one joint's: time-major rows, joint-major ξ columns, (p n, n k)."""
     p, k = L_joint.shape
@@ -95,11 +166,14 @@ class PredictionModel:
         order: Integrator order k (1 velocity, 2 acceleration, 3 jerk control).
         n_joints: Number n of joints.
         grid: The control and prediction instants.
+        tail_pole: With the grid's ``"viable"`` tail at k = 3, the pole p [1/s] of the brake
+            predicted after ``b_c`` (:func:`braking_flow`); None: zero input after ``b_c``.
     """
 
     order: int
     n_joints: int
     grid: TimeGrid
+    tail_pole: float | None = None
     _joint: dict[int, tuple[FloatArray, FloatArray]] = field(init=False, repr=False)
     _dense: dict[int, tuple[FloatArray, FloatArray]] = field(init=False, repr=False)
 
@@ -111,13 +185,25 @@ class PredictionModel:
             raise InvalidInputError(f"n_joints must be >= 1, got {self.n_joints}")
         if not isinstance(self.grid, TimeGrid):
             raise InvalidInputError(f"grid must be a TimeGrid, got {type(self.grid).__name__}")
+        if self.tail_pole is not None:
+            pole = float(self.tail_pole) if isinstance(self.tail_pole, int | float) else np.nan
+            if isinstance(self.tail_pole, bool) or not (np.isfinite(pole) and pole > 0.0):
+                raise InvalidInputError(
+                    f"tail_pole must be a positive number [1/s] or None, got {self.tail_pole!r}"
+                )
+            object.__setattr__(self, "tail_pole", pole)
         object.__setattr__(self, "order", order)
         object.__setattr__(self, "n_joints", int(self.n_joints))
         joint: dict[int, tuple[FloatArray, FloatArray]] = {}
         dense: dict[int, tuple[FloatArray, FloatArray]] = {}
         for d in range(order + 1):
             L_j, F_j = joint_response(
-                order, d, self.grid.prediction_times, self.grid.control_ends, self.grid.tail
+                order,
+                d,
+                self.grid.prediction_times,
+                self.grid.control_ends,
+                self.grid.tail,
+                self.tail_pole,
             )
             joint[d] = (readonly(L_j), readonly(F_j))
             dense[d] = (
@@ -164,6 +250,7 @@ class PredictionModel:
             instants,
             self.grid.control_ends,
             self.grid.tail,
+            self.tail_pole,
         )
 
     def predict(self, xi0: ArrayLike, u: ArrayLike, derivative: int) -> FloatArray:

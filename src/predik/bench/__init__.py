@@ -7,6 +7,7 @@ Shipped inside the package, so that ``predik bench`` works from any installation
   of some cycles' QPs;
 - :mod:`~predik.bench.solvers`: those QPs solved by DAQP and by the optional backends;
 - :mod:`~predik.bench.scaling`: cycle time against joints, prediction and control instants;
+- :mod:`~predik.bench.ladder`: the fallback levels' cycles on a 7-joint arm (the Panda);
 - :mod:`~predik.bench.runner`: all of them, the printed tables, ``bench.json`` and the plot;
 - :mod:`~predik.bench.instructions`: instructions per cycle under callgrind.
 """

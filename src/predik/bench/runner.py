@@ -19,6 +19,7 @@ import numpy as np
 
 from ..exceptions import InvalidInputError
 from . import cycle as bench_cycle
+from . import ladder as bench_ladder
 from . import scaling as bench_scaling
 from . import solvers as bench_solvers
 
@@ -79,6 +80,42 @@ def timing_entry(run: bench_cycle.CycleRun) -> tuple[dict[str, float], dict[str,
     cycle = bench_cycle.summary(run.cycle_time)
     cycle["first"] = float(run.cycle_time[0])
     return cycle, bench_cycle.summary(run.solve_time)
+
+
+def ladder_cases(repeats: int, echo: Callable[[str], Any]) -> list[dict[str, Any]]:
+    """The fallback levels' cycles (:mod:`~predik.bench.ladder`), printed; one row per level.
+
+    Each case runs ``repeats`` times, the cases alternating; per case the run of smallest
+    total time is reported. Without the ``[robots]`` extra: a message and no rows.
+    """
+    echo(
+        f"\nfallback levels on a 7-joint arm (Franka Panda, {', '.join(bench_ladder.CASES)}; "
+        f"predik.bench.ladder): whole cycle [µs], quietest of {repeats} runs"
+    )
+    try:
+        runs: dict[str, list[bench_ladder.LevelRun]] = {case: [] for case in bench_ladder.CASES}
+        for _ in range(repeats):
+            for case in bench_ladder.CASES:
+                runs[case].append(bench_ladder.run_cycles(case))
+    except (ImportError, InvalidInputError) as error:  # without the [robots] extra
+        echo(f"skipped ({error!r})")
+        return []
+    echo(
+        f"{'case':>19} {'vars':>4} {'level':>13} {'cycles':>6} {'median':>9} {'p99':>9} "
+        f"{'max':>9} {'solves':>6}"
+    )
+    rows = []
+    for case, case_runs in runs.items():
+        best = min(case_runs, key=lambda r: float(r.cycle_time.sum()))
+        for row in bench_ladder.level_table(best):
+            times = row["cycle_time_s"]
+            echo(
+                f"{case:>19} {row['variables']:>4} {row['level']:>13} {row['cycles']:>6} "
+                f"{us(times['median'])} {us(times['p99'])} {us(times['max'])} "
+                f"{row['solves_median']:>6.0f}"
+            )
+            rows.append(row)
+    return rows
 
 
 def solver_case(run: bench_cycle.CycleRun) -> dict[str, Any]:
@@ -200,6 +237,7 @@ def run(
         case["ratio_to_pink_median"] = ratio
         cases.append(pink)
         echo(f"{PANDA}: predictive whole cycle / pink single step (medians) = {ratio:.2f}")
+    fallback_levels = ladder_cases(settings["repeats"], echo)
     echo(
         "\nthe same hard QPs (every kept cycle that DAQP solved 'optimal'; soft-tail cycles "
         "excluded) by each backend: solve time [µs], per-QP ratio DAQP/backend, agreement"
@@ -255,6 +293,7 @@ def run(
         "load_average_end": load_average(),
         "mode": mode,
         "cases": cases,
+        "fallback_levels": fallback_levels,
         "scaling": rows,
         "scaling_plot": str(plot_file),
         "wall_time_s": time.perf_counter() - started,

@@ -18,8 +18,8 @@ from rich.table import Table
 
 from ..exceptions import PredikError
 from ..scenarios.loader import load_scenario
-from ..scenarios.scenario import Scenario
-from ..simulation.metrics import TABLE_CAPTION, RunMetrics, render_metrics
+from ..scenarios.scenario import Scenario, assumed_bounds_note
+from ..simulation.metrics import TABLE_CAPTION, RealtimeStats, RunMetrics, render_metrics
 
 console = Console(stderr=True)
 
@@ -49,11 +49,15 @@ def stdout_console() -> Console:
 
 
 def open_scenario(name_or_path: str) -> Scenario:
-    """Load a scenario or exit with its error message."""
+    """Load a scenario or exit with its error message; warn of the bounds it assumes."""
     try:
-        return load_scenario(name_or_path)
+        spec = load_scenario(name_or_path)
     except PredikError as error:
         raise click.ClickException(str(error)) from error
+    note = assumed_bounds_note(spec.assumed_bounds)
+    if note:
+        console.print(f"warning: {escape(note)}", style="yellow", highlight=False)
+    return spec
 
 
 class ProgressLines:
@@ -153,3 +157,16 @@ def scenario_inputs(name_or_path: str) -> list[Path]:
         return [path] if path.is_file() else []
     except OSError:  # a name too long to be a file (open_scenario has said so already)
         return []
+
+
+def print_realtime(stats: RealtimeStats, cycles: int) -> None:
+    """One line: the paced loop's deadline misses and command latency."""
+    latency = stats["latency_s"]
+    misses = stats["deadline_misses"]
+    share = 100.0 * misses / cycles if cycles else 0.0
+    stdout_console().print(
+        f"real time: {misses} deadline misses in {cycles} cycles ({share:.2f} %); latency "
+        f"median {1e6 * latency['median']:.0f} µs, p99 {1e6 * latency['p99']:.0f} µs, "
+        f"max {1e6 * latency['max']:.0f} µs",
+        highlight=False,
+    )

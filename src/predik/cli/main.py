@@ -10,7 +10,9 @@ from .. import __version__
 from .bench import bench
 from .compare import compare
 from .entry import EXIT_INTERRUPTED
+from .robot import robot
 from .run import run, scenarios
+from .view import view
 
 
 class _Command(click.Group):
@@ -44,3 +46,5 @@ main.add_command(run)
 main.add_command(scenarios)
 main.add_command(compare)
 main.add_command(bench)
+main.add_command(robot)
+main.add_command(view)

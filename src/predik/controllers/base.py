@@ -116,7 +116,17 @@ class Controller(ABC):
                 "not go backwards; call reset(xi0, t0) to start a new run"
             )
         self._last_time = now
+        self.task.observe(self.task_clock(now))  # a streaming task takes its targets up to it
         return start, self._measured_state(xi)
+
+    def task_clock(self, t: float) -> float:
+        """The task clock σ at time t [s], the time along the task's reference.
+
+        t itself, unless the controller slows its task down (the predictive controller's task
+        scaling). A streamed target is pushed at σ
+        (:meth:`~predik.tasks.streaming.StreamingReference.push`).
+        """
+        return t
 
     def _remember(self, state: FloatArray, command: FloatArray | None = None) -> None:
         """Note where the joints are, for a later braking step.

@@ -1,11 +1,17 @@
 """pink (PyPI ``pin-pink``) differential IK as a peer baseline, behind the Controller interface.
 
 One local QP per cycle, as pink's users run it: a ``FrameTask`` on the end effector whose target
-is the reference pose one sample ahead, x_d(t + T), with gain 1 (the whole error is corrected
-in one step), a ``PostureTask`` toward the initial configuration, ``ConfigurationLimit`` and
-``VelocityLimit`` from the URDF, solved by DAQP through qpsolvers. The command is the joint
-velocity (order k = 1): pink has no acceleration or jerk bounds to enforce, so the metrics show
-the accelerations it produces (finite differences of the applied velocities).
+is the reference pose one sample ahead, x_d(t + T) (on a stream of targets,
+:mod:`predik.tasks.streaming`, the latest raw target: pink's users servo to it with no
+trajectory generator), with gain 1 (the whole error is corrected in one step), a
+``PostureTask`` toward the initial configuration (or the scenario's q̄), pink's
+``ConfigurationLimit`` and ``VelocityLimit``, solved by DAQP through qpsolvers. The limits are
+the ``bounds`` given (a scenario's ``[bounds]``, not the URDF's: every controller of a
+comparison gets the same), written into a copy of the model that pink reads them from; with
+``acceleration_limit`` pink's ``AccelerationLimit`` (with its braking-distance rows) bounds the
+velocity's rate too, as predik's k = 1 controllers do on URDF robots. The command is the joint
+velocity (order k = 1): pink has no jerk bound to enforce, so the metrics show the jerks (and,
+without ``acceleration_limit``, the accelerations) it produces, as finite differences.
 
 pink is optional: :data:`PINK_AVAILABLE` is False when it is not installed, and building
 :class:`PinkController` then raises :class:`~predik.exceptions.InvalidInputError` saying how to
@@ -27,6 +33,7 @@ from ..limits.bounds import JointBounds
 from ..robots.pinocchio import PinocchioRobot
 from ..tasks.orientation import OrientationReference
 from ..tasks.pose import PoseTask
+from ..tasks.streaming import StreamingPoseTask, StreamingPositionTask
 from ..tasks.task import PositionTask, Task, check_initial_error
 from ..validation import FloatArray, as_float_array, as_positive_float
 from .base import Controller, StepResult, as_initial_state, cycle_time
@@ -34,7 +41,7 @@ from .base import Controller, StepResult, as_initial_state, cycle_time
 try:
     import pink
     from pink.exceptions import PinkError
-    from pink.limits import ConfigurationLimit, VelocityLimit
+    from pink.limits import AccelerationLimit, ConfigurationLimit, VelocityLimit
     from pink.tasks import FrameTask, PostureTask
 
     PINK_AVAILABLE = True
@@ -47,6 +54,11 @@ PINK_MISSING = (
 )
 
 
+PINK_SOLVER_SETTINGS: dict[str, Any] = {"primal_tol": 1e-10}
+"""DAQP settings of the pink baseline: pink's QP is in displacements Δq = q̇ T, so DAQP's
+default primal tolerance (1e-6) would read as 1e-6 / T on the velocity bounds."""
+
+
 class PinkController(Controller):
     """pink's differential IK at velocity level (k = 1) on a Pinocchio robot.
 
@@ -56,14 +68,22 @@ class PinkController(Controller):
             :class:`~predik.tasks.task.PositionTask` on ``robot`` with every axis selected (pink
             weighs its errors in the frame's local axes, so a world-axis selection has no
             equivalent).
-        bounds: Joint bounds; used for the metrics and the start check. pink enforces its own
-            from the model: position (``ConfigurationLimit``) and velocity (``VelocityLimit``).
+        bounds: Joint bounds that pink enforces: position (``ConfigurationLimit``), velocity
+            (``VelocityLimit``; an asymmetric range as its narrower side, pink's limit being
+            symmetric) and with ``acceleration_limit`` acceleration; the metrics and the start
+            check use them too.
         sample_time: T [s], the ``dt`` of pink's QP.
         posture: Target of the posture task; default the initial configuration of each run.
         position_cost: FrameTask position cost [cost/m].
         orientation_cost: FrameTask orientation cost [cost/rad] (0 for a position task).
         posture_cost: PostureTask cost [cost/rad].
         solver: qpsolvers backend.
+        solver_settings: Settings passed to the backend through ``pink.solve_ik`` (default
+            :data:`PINK_SOLVER_SETTINGS` for DAQP: a primal tolerance of 1e-10 on Δq = q̇ T,
+            whose default 1e-6 would let q̇ exceed its bound by 1e-6 / T = 10⁻³ rad/s and q̈
+            by 1e-6 / T² = 1 rad/s² at 1 kHz).
+        start_tolerance: Largest accepted task error at the initial state (m and rad).
+        acceleration_limit: Also bound q̈ by ``bounds`` (pink's ``AccelerationLimit``).
 
     Raises:
         InvalidInputError: If pink is not installed, or the task is not one of the above.
@@ -82,6 +102,9 @@ class PinkController(Controller):
         orientation_cost: float = 1.0,
         posture_cost: float = 1e-3,
         solver: str = "daqp",
+        solver_settings: dict[str, Any] | None = None,
+        start_tolerance: float = 1e-3,
+        acceleration_limit: bool = False,
     ) -> None:
         if not PINK_AVAILABLE:
             raise InvalidInputError(PINK_MISSING)
@@ -107,16 +130,25 @@ class PinkController(Controller):
             None if posture is None else as_float_array("posture", posture, (robot.n_joints,))
         )
         self.solver = solver
+        if solver_settings is None:
+            solver_settings = dict(PINK_SOLVER_SETTINGS) if solver == "daqp" else {}
+        self.solver_settings = dict(solver_settings)
         self._frame_task = FrameTask(
-            robot.end_effector,
+            robot.frame_name,  # unique: a tool offset's TCP frame, or an ambiguous name's alias
             position_cost=as_positive_float("position_cost", position_cost),
             orientation_cost=as_positive_float(
                 "orientation_cost", orientation_cost, allow_zero=True
             ),
         )
         self._posture_task = PostureTask(cost=as_positive_float("posture_cost", posture_cost))
-        self._limits = [ConfigurationLimit(robot.model), VelocityLimit(robot.model)]
-        self._data = robot.model.createData()
+        self.start_tolerance = as_positive_float("start_tolerance", start_tolerance)
+        self._model = _bounded_model(robot.model, bounds)
+        self._limits: list[Any] = [ConfigurationLimit(self._model), VelocityLimit(self._model)]
+        self._acceleration: Any = None
+        if acceleration_limit:
+            self._acceleration = AccelerationLimit(self._model, _symmetric(bounds.of(2)))
+            self._limits.append(self._acceleration)
+        self._data = self._model.createData()
         self._configuration: Any = None
         self._size = {"variables": robot.n_joints, "equalities": 0, "inequalities": 0}
 
@@ -128,7 +160,15 @@ class PinkController(Controller):
         return dict(self._size)
 
     def _target(self, t: float) -> Any:
-        """The reference pose at t as a ``pinocchio.SE3``."""
+        """The reference pose at t as a ``pinocchio.SE3``.
+
+        On a stream (:mod:`predik.tasks.streaming`) the latest raw target received by t, as
+        pink's users servo to it (no trajectory generator between the device and the IK).
+        """
+        if isinstance(self.task, StreamingPoseTask | StreamingPositionTask):
+            position, streamed = self.task.latest_target(t)
+            rotation = np.eye(3) if streamed is None else streamed
+            return pin.SE3(np.asarray(rotation, dtype=float), np.asarray(position, dtype=float))
         position = self._position_of.evaluate(t)[0]
         rotation = np.eye(3) if self._rotation_of is None else self._rotation_of.evaluate(t)[0]
         return pin.SE3(np.asarray(rotation, dtype=float), np.asarray(position, dtype=float))
@@ -137,9 +177,15 @@ class PinkController(Controller):
         """Check the start (bounds, task error) and set the posture target."""
         t0 = cycle_time(t0, "t0")
         q0 = as_initial_state(xi0, self.bounds, 1)
-        check_initial_error(self.task, q0)
-        self._posture_task.set_target(q0 if self._posture is None else self._posture)
-        self._configuration = pink.Configuration(self.robot.model, self._data, q0, copy_data=False)
+        check_initial_error(self.task, q0, self.start_tolerance, t0)
+        posture = q0 if self._posture is None else self._posture
+        # Pinocchio's configurations: (cos θ, sin θ) for a continuous joint.
+        self._posture_task.set_target(self.robot.to_configuration(posture))
+        if self._acceleration is not None:  # starts at rest
+            self._acceleration.set_last_integration(np.zeros(self.n_joints), self.sample_time)
+        self._configuration = pink.Configuration(
+            self._model, self._data, self.robot.to_configuration(q0), copy_data=False
+        )
         self._frame_task.set_target(self._target(t0 + self.sample_time))
         problem = pink.build_ik(
             self._configuration,
@@ -155,7 +201,7 @@ class PinkController(Controller):
         start, state = self._begin_cycle(xi, t)
         if state is None or self._configuration is None:
             return self._fault("state measurement contains NaN or inf", start)
-        self._configuration.update(state[:, 0])
+        self._configuration.update(self.robot.to_configuration(state[:, 0]))
         self._frame_task.set_target(self._target(t + self.sample_time))
         try:
             velocity: FloatArray = pink.solve_ik(
@@ -164,9 +210,12 @@ class PinkController(Controller):
                 self.sample_time,
                 solver=self.solver,
                 limits=self._limits,
+                **self.solver_settings,
             )
         except PinkError as error:
             return self._fault(f"pink failed: {error}", start)
+        if self._acceleration is not None:
+            self._acceleration.set_last_integration(velocity, self.sample_time)
         total = time.perf_counter() - start
         return StepResult(
             command=np.asarray(velocity, dtype=float),
@@ -180,3 +229,31 @@ class PinkController(Controller):
     def _fault(self, reason: str, start: float) -> StepResult:
         """Stop the joints (the velocity-level braking command) and flag the cycle."""
         return self._brake(reason, start, None, solves=1)
+
+
+_NO_LIMIT = 1e30  # pink reads a limit at or beyond 1e20 as none
+
+
+def _symmetric(limits: tuple[FloatArray, FloatArray]) -> FloatArray:
+    """A symmetric limit within ``[lo, hi]``: the narrower side (pink's limits are ±v)."""
+    lo, hi = limits
+    return np.minimum(np.minimum(-lo, hi), _NO_LIMIT)
+
+
+def _bounded_model(model: Any, bounds: JointBounds) -> Any:
+    """A copy of ``model`` whose position and velocity limits are ``bounds``.
+
+    pink's ``ConfigurationLimit`` and ``VelocityLimit`` read the model's; a joint unbounded in
+    ``bounds`` gets a limit pink reads as none. Joints whose configuration is not one number
+    (a continuous joint's cos and sin) keep the model's position limits (they have none).
+    """
+    copy = model.copy()
+    lo, hi = bounds.of(0)
+    velocity = _symmetric(bounds.of(1))
+    for joint in list(copy.joints)[1:]:
+        q_index, v_index = int(joint.idx_q), int(joint.idx_v)
+        copy.velocityLimit[v_index] = velocity[v_index]
+        if int(joint.nq) == 1 and int(joint.nv) == 1:
+            copy.lowerPositionLimit[q_index] = max(float(lo[v_index]), -_NO_LIMIT)
+            copy.upperPositionLimit[q_index] = min(float(hi[v_index]), _NO_LIMIT)
+    return copy

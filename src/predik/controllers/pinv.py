@@ -8,7 +8,8 @@ Velocity level (k = 1), after Liégeois (1977):
     \dot q_0 = -k_0\, D^{-2} (q - \bar q),
 
 where :math:`D = \mathrm{diag}(Q_{max} - Q_{min})/2` normalises each joint by its half range
-(a joint with an unbounded range is not centred), q̄ is the mid-range and k_0 [1/s] the
+(a joint with an unbounded range is not centred), q̄ the scenario's posture (its
+``range_reference``, as the other controllers'; the mid-range by default) and k_0 [1/s] the
 centering gain. The method does not know the bounds: the command is then saturated joint by
 joint to the velocity bounds and to the one-step position bounds
 :math:`(Q_{min} - q)/T \le \dot q \le (Q_{max} - q)/T`. A saturated cycle deforms the task; it is
@@ -27,7 +28,7 @@ from numpy.typing import ArrayLike
 from ..cycle.ladder import Level
 from ..limits.bounds import JointBounds
 from ..tasks.task import Task, check_initial_error
-from ..validation import FloatArray, as_positive_float
+from ..validation import FloatArray, as_float_array, as_positive_float
 from .base import Controller, StepResult, as_initial_state, cycle_time
 from .tuning import Tuning
 
@@ -42,6 +43,7 @@ class PseudoInverseConfig:
         centering_gain: k_0 [1/s] of the null-space joint centering.
         rcond: Relative cut-off of small singular values in J⁺.
         start_tolerance: Largest accepted task error at the initial state.
+        range_reference: q̄ [rad or m], ``(n,)``; None: the middle of the position bounds.
     """
 
     sample_time: float = 1e-3
@@ -49,6 +51,7 @@ class PseudoInverseConfig:
     centering_gain: float = 10.0
     rcond: float = 1e-6
     start_tolerance: float = 1e-3
+    range_reference: ArrayLike | None = None
 
     def __post_init__(self) -> None:
         as_positive_float("sample_time", self.sample_time)
@@ -56,15 +59,17 @@ class PseudoInverseConfig:
         as_positive_float("centering_gain", self.centering_gain, allow_zero=True)
         as_positive_float("rcond", self.rcond)
         as_positive_float("start_tolerance", self.start_tolerance)
+        if self.range_reference is not None:
+            as_float_array("range_reference", self.range_reference, (None,))
 
     @classmethod
     def from_tuning(cls, tuning: Tuning, **options: Any) -> PseudoInverseConfig:
-        """Sample time, CLIK gain and start tolerance of ``tuning``; ``options``: the rest."""
+        """Sample time, CLIK gain, start tolerance and q̄ of ``tuning``; ``options``: the rest."""
         return cls(
             sample_time=tuning.sample_time,
             clik_gain=tuning.clik_gain,
             start_tolerance=tuning.start_tolerance,
-            **options,
+            **{"range_reference": tuning.range_reference, **options},
         )
 
 
@@ -91,7 +96,11 @@ class PseudoInverseController(Controller):
         finite = np.isfinite(q_lo) & np.isfinite(q_hi) & (q_hi > q_lo)
         half = np.where(finite, 0.5 * (q_hi - q_lo), 1.0)
         self._centering = np.where(finite, self.config.centering_gain / half**2, 0.0)  # (n,)
-        self._q_bar = bounds.mid_range
+        self._q_bar = (
+            bounds.mid_range
+            if self.config.range_reference is None
+            else as_float_array("range_reference", self.config.range_reference, (bounds.n_joints,))
+        )
         self._started = False
 
     def __repr__(self) -> str:

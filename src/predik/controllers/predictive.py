@@ -37,9 +37,10 @@ from ..cycle.terms import (
     TaskRows,
     ViabilityBounds,
 )
-from ..cycle.workspace import CycleWorkspace
+from ..cycle.workspace import CycleWorkspace, LadderWorkspace
 from ..exceptions import InvalidInputError, PredikError
 from ..limits.bounds import JointBounds
+from ..limits.viability import tail_pole
 from ..model import PredictionModel
 from ..qp.problem import QuadraticProgram
 from ..qp.solvers import make_solver
@@ -82,8 +83,11 @@ class PredictiveConfig:
         start_tolerance: Largest accepted task error at the initial state.
         constraints: Further constraint terms (constant or per-cycle rows) added to the
             cycle's QP beside the state bounds.
-        workspace: Run the cycles in place (:class:`~predik.cycle.workspace.CycleWorkspace`);
-            False runs the plain builder with a stateless solve (same results, slower).
+        workspace: Run the cycles and their fallbacks in place
+            (:class:`~predik.cycle.workspace.CycleWorkspace`,
+            :class:`~predik.cycle.workspace.LadderWorkspace`); False runs the plain builder with
+            a stateless solve and the plain :class:`~predik.cycle.ladder.FallbackLadder` (same
+            results, slower).
     """
 
     order: int = 2
@@ -185,7 +189,9 @@ class PredictiveController(Controller):
         self.order = config.order
         grid = config.grid
         self.sample_time = grid.sample_time
-        self.model = model = PredictionModel(config.order, bounds.n_joints, grid)
+        # The viable tail at k = 3 predicts the brake its rows bound (docs/design.md).
+        pole = tail_pole(bounds) if grid.tail == "viable" and config.order == 3 else None
+        self.model = model = PredictionModel(config.order, bounds.n_joints, grid, pole)
         viable = grid.tail == "viable"
         rows: list[ConstantRows] = [
             StateBounds(config.soft_beyond_control_horizon, beyond_control_horizon=not viable)
@@ -204,20 +210,17 @@ class PredictiveController(Controller):
             cycle_rows=[term for term in config.constraints if isinstance(term, CycleRows)],
         )
         solver = make_solver(config.solver, config.solver_settings)
-        self.runner: CycleRunner = (
-            CycleWorkspace(self.builder, solver)
-            if config.workspace
-            else PlainCycle(self.builder, solver)
-        )
-        self.ladder = FallbackLadder(
-            fallback_ladder(
-                config.task_penalty,
-                task_scaling=config.task_scaling,
-                durations=grid.control_durations,
-                scaling_weights=config.scaling_weights,
-            ),
-            solver,
-        )
+        penalty, scaling = config.task_penalty, config.task_scaling
+        durations, weights = grid.control_durations, config.scaling_weights
+        self.runner: CycleRunner
+        self.ladder: FallbackLadder | LadderWorkspace
+        if config.workspace:  # the cycle and its fallbacks in place
+            self.runner = workspace = CycleWorkspace(self.builder, solver)
+            self.ladder = LadderWorkspace(workspace, solver, penalty, scaling, durations, weights)
+        else:  # the definitions they are tested against
+            self.runner = PlainCycle(self.builder, solver)
+            rungs = fallback_ladder(penalty, scaling, durations, weights)
+            self.ladder = FallbackLadder(rungs, solver)
         self._nv = model.n_input  # variables n c
         self._lb1, self._ub1 = (
             self.builder.lb[: bounds.n_joints],
@@ -283,9 +286,18 @@ class PredictiveController(Controller):
             raise InvalidInputError(f"state contains NaN or inf: {np.asarray(xi).tolist()}")
         # The builder reads the runner's arrays and allocates every array of the QP it returns.
         cycle = Cycle(
-            state, self.runner.previous, self.runner.linearization, t - self._delay, self._scaling
+            state,
+            self.runner.previous,
+            self.runner.linearization,
+            t - self._delay,
+            self._scaling,
+            t,
         )
         return self.builder.build(cycle).problem
+
+    def task_clock(self, t: float) -> float:
+        """σ = t minus the delay that task scaling has accumulated."""
+        return t - self._delay
 
     def step(self, xi: ArrayLike, t: float) -> StepResult:
         """Build, solve (with fallbacks), apply the first input and shift the prediction.
@@ -301,15 +313,15 @@ class PredictiveController(Controller):
         runner, sigma = self.runner, t - self._delay  # the task clock
         iterations, solve_time, solves, scaling = 0, 0.0, 0, 1.0
         for sweep in range(1 + self.config.relinearize):
-            built = runner.write(state, sigma, self._scaling)
+            built = runner.write(state, sigma, self._scaling, t)
             if built is None:
                 return self._fault(
                     "kinematics returned NaN or inf", start, solve_time, iterations, solves
                 )
             try:
                 # The nominal QP (bounds after the control horizon soft), then the ladder.
-                solution, level, count = self.ladder.solve(
-                    built.problem, runner.solve(), built.feedforward
+                solution, level, count = self.ladder.solve_cycle(
+                    built.problem, runner.solve, built.feedforward
                 )
             except (PredikError, ArithmeticError, RuntimeError, ValueError) as error:
                 return self._fault(

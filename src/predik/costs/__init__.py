@@ -7,6 +7,7 @@ from .terms import (
     MinimumEffort,
     StateTracking,
     paper_cost,
+    range_weights,
 )
 
 __all__ = [
@@ -18,5 +19,6 @@ __all__ = [
     "QuadraticCost",
     "StateTracking",
     "paper_cost",
+    "range_weights",
     "zero_cost",
 ]

@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike
 
 from ..exceptions import InvalidInputError
 from ..limits.bounds import JointBounds
-from ..model import PredictionModel
+from ..model import PredictionModel, stack_free_response
 from ..validation import FloatArray, as_float_array, as_positive_float
 from .base import Cost, CostSum, QuadraticCost
 
@@ -39,6 +39,44 @@ def weight_matrix(weight: ArrayLike | None, n: int, name: str = "W") -> FloatArr
     raise InvalidInputError(
         f"{name} must be a scalar or have shape ({n},) or ({n}, {n}), got {W.shape}"
     )
+
+
+HELD_RANGE = 1e-12
+"""A position range narrower than this [rad or m] holds its joint: :func:`range_weights` gives
+it weight 0 (it cannot move, and 2 / 1e-300 would overflow the Hessian)."""
+
+
+def range_weights(bounds: JointBounds, unbounded_range: ArrayLike = 2.0 * np.pi) -> FloatArray:
+    r"""The diagonal of W that makes (41) measure each joint in its own range.
+
+    .. math::  W_{ii} = \frac{2}{q_{i,max} - q_{i,min}},
+
+    so that :math:`W(q - \bar q)` is the displacement in half ranges (±1 at the bounds when
+    q̄ is mid-range): a prismatic joint's metres and a revolute joint's radians, a narrow
+    joint's and a wide joint's motion, count alike. A joint unbounded on either side
+    (a continuous joint, a URDF without limits) has no range: it gets the weight of a range of
+    ``unbounded_range`` instead (a full turn, 2π rad, by default: the circle a continuous joint
+    lives on; the scenario layer gives 2 m for an unbounded prismatic joint); a held joint (a
+    range narrower than :data:`HELD_RANGE`) gets 0.
+
+    Args:
+        bounds: The joint bounds (their positions).
+        unbounded_range: The range [rad or m] assumed for unbounded joints, scalar or ``(n,)``,
+            positive.
+
+    Returns:
+        The diagonal ``(n,)``, finite and non-negative [1/rad or 1/m].
+    """
+    lo, hi = bounds.of(0)
+    assumed = np.broadcast_to(as_float_array("unbounded_range", unbounded_range), lo.shape).astype(
+        float
+    )
+    if not (assumed > 0.0).all():
+        raise InvalidInputError(f"unbounded_range must be positive, got {unbounded_range!r}")
+    with np.errstate(invalid="ignore"):  # inf - inf on a joint unbounded on both sides
+        width = np.where(np.isfinite(lo) & np.isfinite(hi), hi - lo, assumed)
+    held = width < HELD_RANGE
+    return np.where(held, 0.0, 2.0 / np.where(held, 1.0, width))
 
 
 class StateTracking(Cost):
@@ -120,7 +158,15 @@ class JointRangeAvailability(StateTracking):
 
 
 class InputEffort(Cost):
-    r"""λ Σ_i Δt̄_i ‖u_i‖², the control-effort term of (38) and (39).
+    r"""λ Σ_i Δt̄_i ‖u_i‖², the control-effort term of (38) and (39): λ ∫ ‖u‖² dt.
+
+    With the k = 3 viable tail the input goes on after :math:`b_c` as the brake's jerk
+    :math:`-p^2 \dot q - 2p \ddot q` (:func:`~predik.model.braking_flow`), and the integral
+    runs on over it: :math:`λ \int_{b_c}^\infty ‖q^{(3)}‖^2 dt = λ\, x^T P x` with
+    :math:`x = (\dot q, \ddot q)(b_c)` per joint and
+    :math:`P = \begin{bmatrix} p^3/4 & p^2/2 \\ p^2/2 & 5p/4 \end{bmatrix}` (closed form of the
+    integral; the brake's Lyapunov equation). Without it the brake is free, and the plan
+    leaves every deceleration to it (docs/design.md, "The viable tail").
 
     Args:
         weight: λ >= 0 (Table 1: 5·10⁻³); with λ = 0 another term must make the Hessian
@@ -134,12 +180,21 @@ class InputEffort(Cost):
         return f"InputEffort(weight={self.weight})"
 
     def build(self, model: PredictionModel, bounds: JointBounds) -> QuadraticCost:
-        """``H = 2 λ (Δt̄ ⊗ I_n)``."""
+        """``H = 2 λ (Δt̄ ⊗ I_n)``, plus the brake's ``2 λ F_bᵀ P F_b`` with a k = 3 brake."""
         n = model.n_joints
         H = 2.0 * self.weight * np.diag(np.repeat(model.grid.control_durations, n))
-        return QuadraticCost(
-            H, np.zeros((model.n_input, model.n_state + n)), np.zeros(model.n_input)
-        )
+        N = np.zeros((model.n_input, model.n_state + n))
+        if model.tail_pole is not None:
+            p = model.tail_pole
+            P = np.array([[p**3 / 4.0, p**2 / 2.0], [p**2 / 2.0, 5.0 * p / 4.0]])
+            b_c = np.array([model.grid.control_horizon])
+            # (q̇, q̈)(b_c) of every joint: L ξ0 + F u, rows joint-major within each derivative.
+            L_b = np.vstack([stack_free_response(model.at(b_c, d)[0], n) for d in (1, 2)])
+            F_b = np.vstack([np.kron(model.at(b_c, d)[1], np.eye(n)) for d in (1, 2)])
+            weight = 2.0 * self.weight * np.kron(P, np.eye(n))  # (2n, 2n)
+            H = H + F_b.T @ weight @ F_b
+            N[:, : model.n_state] = F_b.T @ weight @ L_b
+        return QuadraticCost(H, N, np.zeros(model.n_input))
 
 
 class MinimumEffort(Cost):

@@ -31,7 +31,7 @@ from .terms import (
     TaskLinearization,
     TaskRows,
 )
-from .workspace import CycleWorkspace, ReferenceTables
+from .workspace import CycleWorkspace, LadderWorkspace, ReferenceTables
 
 __all__ = [
     "ConstantRows",
@@ -45,6 +45,7 @@ __all__ = [
     "FallbackLadder",
     "InputBox",
     "InputRateBounds",
+    "LadderWorkspace",
     "Level",
     "PlainCycle",
     "ReferenceTables",

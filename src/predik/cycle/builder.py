@@ -152,8 +152,10 @@ class CycleRunner(Protocol):
     def reset(self, q0: FloatArray) -> None:
         """Start over: linearise at q0, u_prev = 0, no warm start."""
 
-    def write(self, state: FloatArray, sigma: float, rate: float) -> CycleQP | None:
-        """The cycle's QP from the measured state ξ0 ``(n, k)``.
+    def write(
+        self, state: FloatArray, sigma: float, rate: float, time: float = 0.0
+    ) -> CycleQP | None:
+        """The cycle's QP from the measured state ξ0 ``(n, k)`` at time t = ``time`` [s].
 
         None if its task rows are not finite (the kinematics or the reference returned NaN or
         inf).
@@ -201,10 +203,12 @@ class PlainCycle:
         self.plan = np.zeros_like(self.plan)
         self.problem = None
 
-    def write(self, state: FloatArray, sigma: float, rate: float) -> CycleQP | None:
+    def write(
+        self, state: FloatArray, sigma: float, rate: float, time: float = 0.0
+    ) -> CycleQP | None:
         """Build the cycle's QP (:meth:`CycleQPBuilder.build`); None if it is not finite."""
         self.state = state
-        cycle = Cycle(state, self.previous, self.linearization, sigma, rate)
+        cycle = Cycle(state, self.previous, self.linearization, sigma, rate, time)
         built = self.builder.build(cycle)
         self.problem = built.problem
         n_eq = built.problem.n_eq

@@ -17,6 +17,10 @@ Rungs, in order (:func:`fallback_ladder`):
    outside a bound (after a SOFT_STATE cycle) any hard state row is infeasible, and without
    this rung the arm would brake to rest outside the bound and every later cycle would fault.
 
+:class:`FallbackLadder` is the definition: each rung's QP built from the nominal one by its
+transform and solved in order. The predictive controller runs it in place,
+:class:`~predik.cycle.workspace.LadderWorkspace` (same levels and solutions, fewer solves).
+
 Task scaling (beyond the paper; its authors' later work and Drake's
 DifferentialInverseKinematics do a form of it) multiplies the feed-forward velocity of the task
 constraint (33) at each control instant by a variable :math:`s_i \in [0, 1]`:
@@ -254,6 +258,20 @@ class FallbackLadder:
         """Forget every rung's warm start."""
         for workspace in self._workspaces:
             workspace.reset()
+
+    def solve_cycle(
+        self,
+        problem: QuadraticProgram,
+        nominal: Callable[[], QPSolution],
+        feedforward: FloatArray | None = None,
+    ) -> CycleSolution:
+        """:meth:`solve` with the nominal QP solved by ``nominal()`` first.
+
+        The interface the predictive controller calls, shared with the fast
+        :class:`~predik.cycle.workspace.LadderWorkspace`, which calls ``nominal`` only when it
+        needs the nominal solution.
+        """
+        return self.solve(problem, nominal(), feedforward)
 
     def solve(
         self,

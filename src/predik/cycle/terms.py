@@ -51,6 +51,7 @@ class Cycle(NamedTuple):
         sigma: The task clock σ [s] (the time minus the delay lost by task scaling).
         rate: Progress rate along the task over the horizon (1 nominal; the last applied
             scaling while the task is slowed).
+        time: The time t [s] of the cycle (σ plus the delay; what moving obstacles follow).
     """
 
     state: FloatArray
@@ -58,6 +59,7 @@ class Cycle(NamedTuple):
     linearization: FloatArray
     sigma: float
     rate: float = 1.0
+    time: float = 0.0
 
     @property
     def parameters(self) -> FloatArray:

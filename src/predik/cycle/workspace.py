@@ -2,8 +2,11 @@ r"""The cycle's QP written in place: the one place of predik where buffers alias
 
 :class:`CycleWorkspace` runs the cycles of a :class:`~predik.cycle.builder.CycleQPBuilder` with
 the same QPs as the builder (tested to 1e-9 over whole closed-loop runs) at a fraction of the
-cost. It owns every preallocated buffer and view of the cycle, the task's reference-sample
-tables and the solver's warm workspace. What it does differently from the builder:
+cost, and :class:`LadderWorkspace` its fallbacks with the levels and solutions of the plain
+:class:`~predik.cycle.ladder.FallbackLadder` (tests/test_ladder_speed.py) and fewer, cheaper
+solves (its docstring). The cycle workspace owns every preallocated buffer and view of the
+cycle, the task's reference-sample tables and the solver's warm workspace. What it does
+differently from the builder:
 
 - **One affine product.** The gradient ``g = g0 + N z`` and the bounds of the constant rows
   ``lower - M z``, ``upper - M z`` are views of one buffer ``[g; lower; upper]``, affine in
@@ -24,15 +27,19 @@ tables and the solver's warm workspace. What it does differently from the builde
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 
+from ..exceptions import InvalidInputError
 from ..qp.problem import QuadraticProgram
-from ..qp.solvers import QPSolution, QPSolver
+from ..qp.solvers import QPSolution, QPSolver, SolverWorkspace
 from ..tasks.reference import SampledReference
 from ..tasks.task import Evaluation, Task, check_clock
 from ..validation import FloatArray
 from .builder import CycleQP, CycleQPBuilder
+from .ladder import CycleSolution, Level, ScalingWeights, scale_task, soften_state_rows
 from .terms import Cycle, RowBlock
 
 
@@ -190,7 +197,9 @@ class CycleWorkspace:
         self._stacked[:] = 0.0
         self._solver.reset()
 
-    def write(self, state: FloatArray, sigma: float, rate: float) -> CycleQP | None:
+    def write(
+        self, state: FloatArray, sigma: float, rate: float, time: float = 0.0
+    ) -> CycleQP | None:
         """Write the cycle's QP into :attr:`problem`; None if the task rows are not finite."""
         self.state[:] = state
         self._stacked[: self._k] = state.T
@@ -201,7 +210,7 @@ class CycleWorkspace:
         if feedforward is None:
             return None
         if self._cycle_blocks:
-            cycle = Cycle(self.state, self.previous, self.linearization, sigma, rate)
+            cycle = Cycle(self.state, self.previous, self.linearization, sigma, rate, time)
             model = self.builder.model
             for term, out in zip(self.builder.cycle_rows, self._cycle_blocks, strict=True):
                 term.write(cycle, model, out)
@@ -277,3 +286,399 @@ class CycleWorkspace:
         """After a fault: u_prev ← the braking ``command``; the warm start dropped."""
         self.previous[:] = command
         self._solver.reset()
+
+
+class _RungQP:
+    """One rung's QP written in place, its warm solver and how it is updated.
+
+    Attributes:
+        level: The level reported when it is solved.
+        problem: The rung's QP (its own buffers, or views of the cycle's QP).
+        changing: Its leading rows that change from cycle to cycle.
+        changed_rows: What changes between two solves (``changed_rows`` of
+            :meth:`~predik.qp.solvers.SolverWorkspace.solve`): ``changing``, or None where H
+            changes too.
+    """
+
+    def __init__(
+        self, level: Level, problem: QuadraticProgram, changing: int, constant_H: bool = True
+    ) -> None:
+        self.level, self.problem, self.changing = level, problem, changing
+        self.changed_rows = changing if constant_H else None
+
+    def write(self, feedforward: FloatArray) -> None:
+        """Bring :attr:`problem` up to date with the cycle's QP (views need nothing)."""
+
+
+class _ScaledQP(_RungQP):
+    """:func:`~predik.cycle.ladder.scale_task` of the cycle's QP, in ``[u; s]``.
+
+    H, the box, the soft mask, the constant rows and the columns of s outside the task rows
+    are written once; per cycle the changing rows' u part, the task rows' s part (−ẋ_d on
+    the block diagonal), g and the rows' bounds.
+    """
+
+    def __init__(
+        self,
+        level: Level,
+        nominal: QuadraticProgram,
+        n_changing: int,
+        shape: tuple[int, int],
+        durations: FloatArray,
+        weights: ScalingWeights,
+        soften: bool,
+    ) -> None:
+        c, m = shape
+        # The definition on zeros fixes every constant part (H, the s box, the soft mask).
+        problem = scale_task(nominal, np.zeros((c, m)), durations, weights, soften)
+        super().__init__(level, problem, n_changing)
+        self._nominal, self._n_changing = nominal, n_changing
+        nv, self._n_eq = nominal.n_variables, nominal.n_eq
+        self._g_u = problem.g[:nv]
+        self._A_u = problem.A[:n_changing, :nv]
+        # The s entry of task row (i, a) is column nv + i: one flat index per row.
+        rows = np.arange(c * m)
+        self._s_entries = rows * problem.A.shape[1] + nv + rows // m
+        self._A_flat = problem.A.reshape(-1)
+
+    def write(self, feedforward: FloatArray) -> None:
+        """The changing rows, their s entries, g and the rows' bounds from the cycle's QP."""
+        nominal, problem, n_eq = self._nominal, self.problem, self._n_eq
+        self._g_u[:] = nominal.g
+        self._A_u[:] = nominal.A[: self._n_changing]
+        flat = feedforward.reshape(-1)
+        self._A_flat[self._s_entries] = -flat
+        np.subtract(nominal.lower[:n_eq], flat, out=problem.lower[:n_eq])
+        np.subtract(nominal.upper[:n_eq], flat, out=problem.upper[:n_eq])
+        problem.lower[n_eq:] = nominal.lower[n_eq:]
+        problem.upper[n_eq:] = nominal.upper[n_eq:]
+
+
+class _PenalisedQP(_RungQP):
+    """:func:`~predik.cycle.ladder.penalise_task` of the cycle's QP.
+
+    The rows, their bounds and the box are views of the cycle's QP (its inequality rows); H
+    and g are written per cycle for ρ > 0 (ρ = 0: views too, and only the cycle rows change).
+    """
+
+    def __init__(
+        self, level: Level, nominal: QuadraticProgram, n_changing: int, rho: float, soften: bool
+    ) -> None:
+        n_eq = nominal.n_eq
+        soft = np.ones(nominal.n_inequalities, bool) if soften else nominal.soft[n_eq:].copy()
+        self._nominal, self._rho, self._n_eq = nominal, rho, n_eq
+        penalised = rho > 0.0
+        problem = QuadraticProgram(
+            nominal.H.copy() if penalised else nominal.H,
+            nominal.g.copy() if penalised else nominal.g,
+            nominal.A[n_eq:],
+            nominal.lower[n_eq:],
+            nominal.upper[n_eq:],
+            nominal.lb,
+            nominal.ub,
+            0,
+            soft,
+        )
+        super().__init__(level, problem, n_changing - n_eq, constant_H=not penalised)
+
+    def write(self, feedforward: FloatArray) -> None:
+        """``H + 2ρ A_eqᵀ A_eq`` and ``g − 2ρ A_eqᵀ b_eq`` (ρ > 0)."""
+        if not self._rho:
+            return
+        nominal, problem, n_eq = self._nominal, self.problem, self._n_eq
+        A_eq, weight = nominal.A[:n_eq], 2.0 * self._rho
+        np.matmul(A_eq.T, A_eq, out=problem.H)  # AᵀA of one buffer: symmetric to the bit
+        problem.H *= weight
+        problem.H += nominal.H
+        np.matmul(nominal.upper[:n_eq], A_eq, out=problem.g)
+        problem.g *= -weight
+        problem.g += nominal.g
+
+
+class _HardRows(_RungQP):
+    """A rung's hard rows and box: the same verdict, feasible or not, on fewer rows.
+
+    DAQP relaxes a soft row only where nothing meets it, so soft rows never make a QP
+    infeasible, and the objective does not decide it either; only the solution needs them.
+    The rungs a cycle expects to be infeasible are asked this way (for Table 1's grid: the
+    nominal QP's 140 hard rows of 410, the soft-state QP's 60 task rows of 410).
+
+    Args:
+        rung: Whose QP (H, g, rows) is read; its write() updates it.
+        soft: The rows to drop; default the rung's soft rows (another rung's, with the same
+            rows and a constant H: the penalised task is asked with the nominal H).
+    """
+
+    def __init__(self, rung: _RungQP, soft: np.ndarray | None = None) -> None:
+        full = rung.problem
+        keep = np.flatnonzero(~(full.soft if soft is None else soft))  # the equalities: hard
+        problem = QuadraticProgram(
+            full.H,  # the rung's buffers
+            full.g,
+            full.A[keep],
+            full.lower[keep],
+            full.upper[keep],
+            full.lb,
+            full.ub,
+            full.n_eq,
+            np.zeros(keep.size, bool),
+        )
+        changing = int(np.count_nonzero(keep < rung.changing))  # the changing rows come first
+        super().__init__(rung.level, problem, changing, rung.changed_rows is not None)
+        self._rung, self._keep, self._changing = rung, keep, changing
+
+    def write(self, feedforward: FloatArray) -> None:
+        """The rung's QP, then its changing hard rows and every kept row's bounds."""
+        self._rung.write(feedforward)
+        full, problem, keep = self._rung.problem, self.problem, self._keep
+        changing = keep[: self._changing]
+        np.take(full.A, changing, axis=0, out=problem.A[: self._changing])
+        np.take(full.lower, keep, out=problem.lower)
+        np.take(full.upper, keep, out=problem.upper)
+
+
+class LadderWorkspace:
+    r"""The fallback ladder of a :class:`CycleWorkspace`, fast.
+
+    :class:`~predik.cycle.ladder.FallbackLadder` is its definition: the same levels and
+    solutions, tested over closed-loop runs (tests/test_ladder_speed.py).
+
+    What it does differently:
+
+    - **Rungs written in place.** Each rung's QP has its own buffers (views of the cycle's QP
+      where they are equal: the bound rows, their bounds and the box of the penalised rungs),
+      written only when the rung is tried; its solver is told what changed (``changed_rows``),
+      as the nominal one is, so H, the constant rows and the box are neither compared nor
+      transformed again.
+    - **Fewer solves.** The nominal QP (N), the scaled QP (S) and the scaled QP with every
+      state bound soft (SS) are nested: each one's feasible set (in u) lies inside the next
+      one's (S with s = 1 is N; SS relaxes S's rows). So if one of them is infeasible, those
+      before it are too, and if one is feasible, those after it are. A cycle starts at the
+      rung its previous cycle was solved at (a stretch of fallback cycles stays at one level)
+      and searches the chain from there: down while a rung is feasible, up while one is not;
+      a rung below the last level found feasible ends the stretch, and the nominal QP is
+      tried next.
+      The level is the first feasible rung of the ladder, as with the definition: a scaled
+      stretch solves S and N (N infeasible), a soft-state stretch SS and S (S infeasible:
+      N too), a task-relaxed one SS (infeasible: N and S too) then the penalised rungs, instead
+      of every rung before. Without task scaling the chain is N and the nominal QP with every
+      state bound soft.
+    - **Verdicts on hard rows.** A rung below the last cycle's level is expected to be
+      infeasible; where it has soft rows, its hard rows and box alone are asked first (soft
+      rows never make a QP infeasible), and the rung itself is solved only if they are
+      feasible: the nominal QP's 140 hard rows of 410 (Table 1's grid), the soft-state QP's
+      task rows and box, the penalised task's rows with the nominal H (its own changes, and
+      is factorised again, every cycle).
+    - **Cheap failures.** An infeasible QP no longer sets DAQP up again at the next call
+      (:class:`~predik.qp.solvers.DaqpWorkspace`).
+
+    Raises:
+        InvalidInputError: Task scaling without ``durations``.
+
+    Attributes:
+        rungs: Each rung's QP in place, in the ladder's order (``level``, ``problem``,
+            ``write(feedforward)``), for inspection.
+
+    Args:
+        cycle: The workspace whose QP (:attr:`CycleWorkspace.problem`) the rungs relax.
+        solver: The backend; one warm workspace per rung.
+        task_penalty: ρ of :func:`~predik.cycle.ladder.penalise_task`.
+        task_scaling: Scale the task before softening the bounds (needs ``durations``).
+        durations: Δt̄ of the control steps, ``(c,)`` [s].
+        scaling_weights: Penalties on slowing down; default :class:`ScalingWeights()`.
+    """
+
+    def __init__(
+        self,
+        cycle: CycleWorkspace,
+        solver: QPSolver,
+        task_penalty: float,
+        task_scaling: bool = False,
+        durations: FloatArray | None = None,
+        scaling_weights: ScalingWeights | None = None,
+    ) -> None:
+        self._cycle = cycle
+        nominal, n_changing = cycle.problem, cycle.builder.n_changing
+        c = cycle.builder.model.grid.n_control
+        m = cycle.builder.task.task.dim
+        rungs: list[_RungQP] = []
+        if task_scaling:
+            if durations is None:
+                raise InvalidInputError("task scaling needs the durations of the control steps")
+            weights = ScalingWeights() if scaling_weights is None else scaling_weights
+            for level, soften in ((Level.SCALED, False), (Level.SOFT_STATE, True)):
+                rungs.append(
+                    _ScaledQP(level, nominal, n_changing, (c, m), durations, weights, soften)
+                )
+        else:
+            # soften_state_rows: the cycle's own arrays with every inequality row soft.
+            soft = replace(nominal, soft=soften_state_rows(nominal).soft)
+            rungs.append(_RungQP(Level.SOFT_STATE, soft, n_changing))
+        self._chain = len(rungs)  # rungs[:chain] are nested over the nominal QP
+        rungs.append(_PenalisedQP(Level.TASK_RELAXED, nominal, n_changing, task_penalty, False))
+        rungs.append(_PenalisedQP(Level.TASK_RELAXED, nominal, n_changing, 0.0, True))
+        self.rungs = tuple(rungs)
+        self._solvers = [solver.workspace() for _ in rungs]
+        self._last = 0  # the position (0 nominal, i + 1 rung i) the last cycle was solved at
+        # Per position, the QP of its hard rows where that is cheaper (fewer rows, or a
+        # constant H: the penalised task's rows are asked with the last rung's H), with a
+        # warm solver of its own; never the last rung's (it is never expected infeasible) nor
+        # the scaled QP's: alone, its hard rows took 50 DAQP iterations to an infeasible
+        # verdict where the whole QP took 5 (Panda, Table 1's grid, measured).
+        asked = [_RungQP(Level.NOMINAL, nominal, n_changing), *rungs[:-1]]
+        hard = [_HardRows(rung) for rung in asked[:-1]]
+        hard.append(_HardRows(rungs[-1], soft=rungs[-2].problem.soft))
+        self._verdicts: list[tuple[_HardRows, SolverWorkspace] | None] = [
+            (rows, solver.workspace())
+            if rung.level != Level.SCALED
+            and (
+                rows.problem.A.shape[0] < rung.problem.A.shape[0]
+                or (rows.changed_rows is not None and rung.changed_rows is None)
+            )
+            else None
+            for rows, rung in zip(hard, asked, strict=True)
+        ]
+
+    def reset(self) -> None:
+        """Forget every rung's warm start and the last level."""
+        for workspace in self._solvers:
+            workspace.reset()
+        for verdict in self._verdicts:
+            if verdict is not None:
+                verdict[1].reset()
+        self._last = 0
+
+    def solve_cycle(
+        self,
+        problem: QuadraticProgram,
+        nominal: Callable[[], QPSolution],
+        feedforward: FloatArray | None,
+    ) -> CycleSolution:
+        """The level and solution of :meth:`FallbackLadder.solve_cycle` for the cycle's QP.
+
+        Args:
+            problem: The cycle's QP: :attr:`CycleWorkspace.problem`, whose buffers the rungs
+                read (the rungs hold views of them: the argument is checked, not read).
+            nominal: Solves it (:meth:`CycleWorkspace.solve`); called only when needed.
+            feedforward: ẋ_d at the control instants, ``(c, m)``.
+
+        Iterations and solve times of the returned solution add up every solve of the cycle.
+
+        Raises:
+            InvalidInputError: ``problem`` is not the workspace's QP, or ``feedforward`` is
+                None.
+        """
+        if problem is not self._cycle.problem or feedforward is None:
+            raise InvalidInputError(
+                "a LadderWorkspace relaxes the QP of its CycleWorkspace (its problem and its "
+                "feed-forward) only; use FallbackLadder for any other QP"
+            )
+        if not self._last:  # after a nominal cycle, the nominal QP first, as the definition
+            first = nominal()
+            if first.found:
+                level = Level.SOFT_TAIL if first.status == "soft" else Level.NOMINAL
+                return CycleSolution(first, level, 1)
+            return self._fallback(first, nominal, feedforward)
+        return self._fallback(None, nominal, feedforward)
+
+    def _fallback(
+        self,
+        tried: QPSolution | None,
+        nominal: Callable[[], QPSolution],
+        feedforward: FloatArray,
+    ) -> CycleSolution:
+        """The search of the class docstring; ``tried``: the nominal QP's failed solution."""
+        found: dict[int, QPSolution] = {}  # solved positions
+        feasible: dict[int, bool] = {}  # every position asked, and the verdict
+        failed: list[QPSolution] = []  # the attempts without a solution, in order
+        last, chain, solves = self._last, self._chain, 0
+        iterations, solve_time = 0, 0.0
+
+        def count(solution: QPSolution) -> None:
+            nonlocal solves, iterations, solve_time
+            solves += 1
+            iterations += solution.iterations
+            solve_time += solution.solve_time
+
+        def solve(position: int) -> bool:
+            """Solve the QP at ``position``; True if it has a solution (kept in ``found``)."""
+            if position == 0:
+                solution = nominal()
+            else:
+                rung = self.rungs[position - 1]
+                rung.write(feedforward)
+                solution = self._solvers[position - 1].solve(rung.problem, rung.changed_rows)
+            count(solution)
+            feasible[position] = solution.found
+            if solution.found:
+                found[position] = solution
+            else:
+                failed.append(solution)
+            return solution.found
+
+        def ask(position: int) -> bool:
+            """Whether the QP at ``position`` has a solution.
+
+            Below the last cycle's level (expected infeasible) asked on its hard rows where
+            that is cheaper, the QP itself solved later if it is the answer; else solved.
+            """
+            verdict = self._verdicts[position] if position < last else None
+            if verdict is None:
+                return solve(position)
+            hard, workspace = verdict
+            hard.write(feedforward)
+            answer = workspace.solve(hard.problem, hard.changed_rows)
+            count(answer)
+            if answer.status == "infeasible":
+                failed.append(answer)
+                feasible[position] = False
+                return False
+            if not answer.found:  # no verdict (the backend failed): the QP itself
+                return solve(position)
+            feasible[position] = True
+            return True
+
+        # The chain N, rungs[:chain]: feasibility is monotone along it (class docstring).
+        position = min(last, chain)
+        if tried is not None:  # position 0 (the nominal QP), solved already: infeasible
+            count(tried)
+            failed.append(tried)
+            feasible[0] = False
+            down = False
+        else:
+            down = ask(position)
+        if down:  # the answer is at or below ``position``
+            if 0 < position < last and solve(0):
+                position = 0  # below the last cycle's level: the stretch has ended, most
+                # likely back at the nominal QP, tried next; else down one by one
+            while position > 0 and position - 1 not in feasible and ask(position - 1):
+                position -= 1
+        else:  # up while infeasible; past the chain if all of it is
+            while position <= chain:
+                position += 1
+                if position > chain or ask(position):
+                    break
+        # The answer: the first feasible position from here with a solution (the chain's
+        # verdicts are settled by a solve; past the chain, the penalised rungs in order).
+        first: int | None = None
+        while position <= len(self.rungs):
+            known = feasible.get(position)
+            if known is None:
+                known = ask(position)
+            if known and (position in found or solve(position)):
+                first = position
+                break
+            position += 1
+        if first is None:
+            self._last = 0
+            last_failed = failed[-1]  # every attempt failed
+            last_failed.iterations, last_failed.solve_time = iterations, solve_time
+            return CycleSolution(last_failed, Level.FAULT, solves)
+        self._last = first
+        solution = found[first]
+        solution.iterations, solution.solve_time = iterations, solve_time
+        if first == 0:
+            level = Level.SOFT_TAIL if solution.status == "soft" else Level.NOMINAL
+        else:
+            level = self.rungs[first - 1].level
+        return CycleSolution(solution, level, solves)

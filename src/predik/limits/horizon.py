@@ -28,6 +28,8 @@ def implied_instants(model: PredictionModel, derivative: int) -> np.ndarray:
     taus, ends = grid.prediction_times, grid.control_ends
     segment = np.searchsorted(ends * (1.0 + 1e-12), taus, side="left")  # 0..c-1 steps, c tail
     degree = np.where(segment < ends.size, k - d, k - d - (grid.tail == "zero"))
+    if model.tail_pole is not None:  # the k = 3 brake after b_c is no polynomial
+        degree = np.where(segment < ends.size, degree, k + 1)
     implied = np.zeros(taus.size, dtype=bool)
     for s in np.unique(segment[degree <= 1]):
         members = np.flatnonzero(segment == s)

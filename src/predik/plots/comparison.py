@@ -14,10 +14,12 @@ from matplotlib.lines import Line2D
 
 from ..exceptions import InvalidInputError
 from ..limits.bounds import DERIVATIVE_NAMES, UNITS, JointBounds
+from ..robots.base import Robot
 from ..simulation.log import RunLog
 from ..simulation.metrics import joint_profiles
 from ..tasks.task import Task
 from .files import new_figure
+from .timeseries import joint_labels
 
 RUN_STYLES: dict[str, dict[str, Any]] = {
     "predictive": {"color": "tab:blue", "linestyle": "-", "linewidth": 1.4},
@@ -40,6 +42,7 @@ def profile_comparison_figure(
     bounds: JointBounds,
     derivative: int,
     title: str = "",
+    robot: Robot | None = None,
 ) -> tuple[Any, Any]:
     """q^(d) of every joint for several runs, one panel per joint, the bounds drawn.
 
@@ -52,6 +55,8 @@ def profile_comparison_figure(
             band beyond them is shaded.
         derivative: d, 0 (positions) to 3 (jerks).
         title: Figure title.
+        robot: Names the panels by its joints with the units of their types
+            (:func:`~predik.plots.timeseries.joint_labels`); None: ``q1 [rad]``, ….
 
     Returns:
         ``(fig, axes)`` with ``axes`` of shape ``(n,)``.
@@ -62,8 +67,12 @@ def profile_comparison_figure(
         raise InvalidInputError(f"derivative must be in 0..3, got {derivative!r}")
     n = bounds.n_joints
     lo, hi = bounds.of(derivative)
-    unit = UNITS[derivative]
     symbol = ("q", "q̇", "q̈", "q⃛")[derivative]
+    labels = (
+        [f"{symbol}{i + 1} [{UNITS[derivative]}]" for i in range(n)]
+        if robot is None
+        else joint_labels(robot, derivative)
+    )
     fig = new_figure((9, 1.9 * n + 1.0))
     axes = fig.subplots(n, 1, sharex=True, squeeze=False)
     axes = axes[:, 0]
@@ -86,7 +95,7 @@ def profile_comparison_figure(
         for bound, edge in ((lo[i], bottom), (hi[i], top)):
             if np.isfinite(bound):
                 ax.axhspan(min(bound, edge), max(bound, edge), color="0.85", alpha=0.6, lw=0)
-        ax.set_ylabel(f"{symbol}{i + 1} [{unit}]")
+        ax.set_ylabel(labels[i], fontsize=8 if len(labels[i]) > 16 else None)
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel("time [s]")
     handles, labels = axes[0].get_legend_handles_labels()
@@ -111,31 +120,39 @@ def task_error_comparison_figure(
 ) -> tuple[Any, Any]:
     """End-effector position error [m] over time for every run, log scale.
 
+    For a task with orientation rows the orientation error [rad] is a second panel below.
+
     Args:
         runs: ``(label, kind, log)`` per run; the order ``k`` of the log picks a shade.
         task: The task tracked (its error norms are evaluated from the logged positions).
         title: Figure title.
 
     Returns:
-        ``(fig, ax)``.
+        ``(fig, ax)``: the position error's axes, or an array of both for a pose task.
     """
     if not runs:
         raise InvalidInputError("runs must contain at least one run, got none")
-    fig = new_figure((10, 3.8))
-    ax = fig.subplots()
+    rows = 2 if task.orientation_rows else 1
+    fig = new_figure((10, 3.8 * rows))
+    axes = fig.subplots(rows, 1, sharex=True, squeeze=False)[:, 0]
     floor = 1e-12
     for label, kind, log in runs:
-        error, _ = task.error_norms(log.positions, log.task_time)
+        error, angle = task.error_norms(log.positions, log.task_time)
         style = dict(_style(kind))
         if log.order >= 2:  # same colour family as k = 1, darker
             style["color"] = _DARKER.get(kind, style["color"])
-        ax.semilogy(log.time, np.maximum(error, floor), label=label, **style)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("task error ‖x_d − f(q)‖ [m]")
-    ax.grid(alpha=0.3, which="both")
+        axes[0].semilogy(log.time, np.maximum(error, floor), label=label, **style)
+        if rows == 2:
+            axes[1].semilogy(log.time, np.maximum(angle, floor), label=label, **style)
+    axes[-1].set_xlabel("time [s]")
+    axes[0].set_ylabel("task error ‖x_d − f(q)‖ [m]")
+    if rows == 2:
+        axes[1].set_ylabel("orientation error [rad]")
+    for ax in axes:
+        ax.grid(alpha=0.3, which="both")
     # Outside the axes: the curves span the whole time and error range, no corner is free.
-    ax.legend(fontsize=9, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    axes[0].legend(fontsize=9, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
     if title:
-        ax.set_title(title, fontsize=11)
+        axes[0].set_title(title, fontsize=11)
     fig.tight_layout()
-    return fig, ax
+    return fig, axes if rows == 2 else axes[0]

@@ -21,6 +21,7 @@ from importlib import import_module
 from typing import Any, Literal
 
 import numpy as np
+from scipy.linalg import lapack
 
 from ..exceptions import InfeasibleProblemError, InvalidInputError, SolverError
 from ..validation import FloatArray
@@ -119,7 +120,9 @@ class DaqpSolver(QPSolver):
             with the penalty ``w_soft·|s| + s²/(2·rho_soft)`` on their violation s. The default
             ``w_soft = 10``, ``rho_soft = 1e-3`` makes relaxation exact for multipliers below 10
             (a soft row is then violated only when nothing satisfies it) while keeping the
-            solution smooth from cycle to cycle (docs/design.md, "Soft rows").
+            solution smooth from cycle to cycle (docs/design.md, "Soft rows"). The default
+            ``primal_tol = 1e-9`` (DAQP's own is 1e-6) keeps a joint that rests on a bound
+            within it to rounding: with 1e-6 it may sit 3e-7 rad beyond.
     """
 
     name = "daqp"
@@ -128,7 +131,7 @@ class DaqpSolver(QPSolver):
         import daqp
 
         self._daqp = daqp
-        self.settings = {"w_soft": 10.0, "rho_soft": 1e-3}
+        self.settings = {"w_soft": 10.0, "rho_soft": 1e-3, "primal_tol": 1e-9}
         self.settings.update(settings or {})
 
     def workspace(self) -> DaqpWorkspace:
@@ -147,7 +150,10 @@ class DaqpWorkspace(SolverWorkspace):
     transformation itself and passes DAQP the identity Hessian, for which DAQP's update is only
     ``O(m n)``. ``H`` is factorised once and kept while it does not change; only the rows of ``A``
     that changed are transformed again (for the predictive controller, the task rows (33)). The
-    active set of the previous call is the warm start. A failed call drops the workspace.
+    active set of the previous call is the warm start, also after an infeasible call (a fallback
+    ladder meets an infeasible QP every cycle of a fallback stretch: setting DAQP up again each
+    time cost more than the solve, and its last working set makes the next verdict quicker).
+    Any other failure drops the workspace.
     """
 
     def __init__(self, daqp: Any, settings: dict[str, Any]) -> None:
@@ -200,7 +206,8 @@ class DaqpWorkspace(SolverWorkspace):
                     solution, status, iterations, elapsed, fval, raw, residual, info["lam"]
                 )
             status = missed
-        self.reset()
+        if status != "infeasible":  # infeasible: DAQP's workspace stays valid
+            self.reset()
         return QPSolution(None, status, iterations, time.perf_counter() - start, math.nan, raw)
 
     def _setup(self, problem: QuadraticProgram) -> int:
@@ -208,7 +215,7 @@ class DaqpWorkspace(SolverWorkspace):
         nv, n_rows = problem.n_variables, problem.A.shape[0]
         self._H = problem.H.copy()
         R = np.linalg.cholesky(self._H).T  # upper triangular, H = R^T R
-        self._Rinv = np.linalg.solve(R, np.eye(nv))  # (nv, nv), upper triangular
+        self._Rinv = _inverse_upper(R)  # (nv, nv), upper triangular
         self._A = problem.A.copy()
         self._M = np.empty((nv + n_rows, nv))  # LDP rows: box first, then A
         self._M[:nv] = self._Rinv
@@ -253,7 +260,7 @@ class DaqpWorkspace(SolverWorkspace):
         if not np.array_equal(problem.H, self._H):
             self._H[:] = problem.H
             R = np.linalg.cholesky(self._H).T
-            self._Rinv[:] = np.linalg.solve(R, np.eye(nv))
+            self._Rinv[:] = _inverse_upper(R)
             self._A[:] = problem.A
             self._M[:nv] = self._Rinv
             np.matmul(self._A, self._Rinv, out=self._M[nv:])
@@ -305,6 +312,18 @@ class DaqpWorkspace(SolverWorkspace):
             np.maximum(problem.lb, -_DAQP_INF, out=self._blower[:nv])
         np.minimum(problem.upper, _DAQP_INF, out=self._bupper_rows)
         np.maximum(problem.lower, -_DAQP_INF, out=self._blower_rows)
+
+
+def _inverse_upper(R: FloatArray) -> FloatArray:
+    """R^{-1} of an upper triangular R, by LAPACK's triangular inverse.
+
+    A fifth of the time of a general solve against I for 70 variables: the fallback rung with
+    the task as a penalty changes H, and pays it, every cycle.
+    """
+    inverse, info = lapack.dtrtri(R, lower=0)
+    if info != 0:
+        raise np.linalg.LinAlgError(f"the Cholesky factor of H is singular (dtrtri info {info})")
+    return np.asarray(inverse)
 
 
 def _failure(start: float, raw: dict[str, Any]) -> QPSolution:

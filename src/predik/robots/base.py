@@ -55,3 +55,29 @@ def position_and_jacobian(robot: Robot, q: FloatArray) -> tuple[FloatArray, Floa
         result: tuple[FloatArray, FloatArray] = fused(q)
         return result
     return robot.position(q), robot.position_jacobian(q)
+
+
+JOINT_UNITS: dict[str, str] = {"revolute": "rad", "continuous": "rad", "prismatic": "m"}
+"""The unit of a joint's position, by joint type (derivatives: per s, s², s³)."""
+
+
+def joint_names(robot: Robot) -> tuple[str, ...]:
+    """The robot's ``joint_names`` (a URDF's), or ``"joint 1"`` … for robots without names."""
+    names = getattr(robot, "joint_names", None)
+    if names is None:
+        return tuple(f"joint {i + 1}" for i in range(robot.n_joints))
+    return tuple(str(name) for name in names)
+
+
+def joint_types(robot: Robot) -> tuple[str, ...]:
+    """The robot's ``joint_types`` (keys of :data:`JOINT_UNITS`); revolute where it has none."""
+    types = getattr(robot, "joint_types", None)
+    if types is None:
+        return ("revolute",) * robot.n_joints
+    return tuple(str(kind) for kind in types)
+
+
+def joint_unit(kind: str, derivative: int = 0) -> str:
+    """The unit of the derivative-th derivative of a joint of type ``kind``: ``"m/s²"``, …."""
+    base = JOINT_UNITS.get(kind, "rad")
+    return base + ("", "/s", "/s²", "/s³")[derivative]

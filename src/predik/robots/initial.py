@@ -14,6 +14,9 @@ from .base import Robot
 EXACT = 1e-10
 """[m or rad] An error this small is on the target: the searches aim at it whatever the
 tolerance they accept."""
+START_TOLERANCE = 1e-3
+"""[m or rad] The searches' default accepted error: the controllers' default ``start_tolerance``
+(the start error their check accepts), so that a start they would accept is not refused."""
 _BOX = 1e3  # [rad or m]: an unbounded joint is searched within ±_BOX
 _SPREAD = np.pi  # [rad]: half-width of the spread starts' range on a joint without bounds
 
@@ -24,7 +27,7 @@ def closest_configuration(
     bounds: JointBounds,
     reference: ArrayLike | None = None,
     guess: ArrayLike | None = None,
-    tolerance: float = 1e-10,
+    tolerance: float = START_TOLERANCE,
     restarts: int = 8,
 ) -> FloatArray:
     """Solve ``min ‖q - q_ref‖²`` s.t. ``f(q) = point`` and the position bounds (SLSQP).

@@ -27,7 +27,7 @@ from ..tasks.timing import Trapezoidal
 from .scenario import Scenario
 
 # The built-ins that need an optional extra, the extra, and the module that tells it is installed.
-_NEEDS_EXTRA = {"panda-circle": "robots", "ur5-line": "robots"}
+_NEEDS_EXTRA = {"panda-circle": "robots", "ur5-line": "robots", "panda-teleop": "robots"}
 _EXTRA_MODULE = {"robots": "pinocchio"}
 
 
@@ -141,6 +141,14 @@ def ur5_line() -> Scenario:
     return scenario
 
 
+def panda_teleop() -> Scenario:
+    """Franka Panda at k = 3 on a stream: :func:`predik.scenarios.teleop.panda_teleop`."""
+    _robots_module("panda-teleop")  # Pinocchio, or the error naming the extra
+    from .teleop import panda_teleop as build
+
+    return build()
+
+
 # name: (description for ``predik scenarios``, factory)
 _BUILTINS: dict[str, tuple[str, Callable[[], Scenario]]] = {
     "paper-planar4": (
@@ -154,5 +162,9 @@ _BUILTINS: dict[str, tuple[str, Callable[[], Scenario]]] = {
     "ur5-line": (
         "UR5 (6 joints): straight line of 0.36 m, position only (redundant by 3), k = 2",
         ur5_line,
+    ),
+    "panda-teleop": (
+        "Franka Panda (7 joints): 90 Hz teleoperation stream with jumps and a stop, pose, k = 3",
+        panda_teleop,
     ),
 }

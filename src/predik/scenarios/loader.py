@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import sys
 from collections.abc import Callable, Mapping
+from dataclasses import replace
 from pathlib import Path as FilePath
 from typing import Any
 
@@ -27,15 +28,18 @@ from ..costs.terms import MinimumEffort
 from ..exceptions import InvalidInputError, PredikError, ScenarioError
 from ..limits.bounds import DERIVATIVE_NAMES, JointBounds, check_position_magnitude
 from ..qp.solvers import check_settings
-from ..robots.base import Robot
+from ..robots.base import Robot, joint_names
 from ..robots.initial import closest_configuration
 from ..robots.planar import PlanarArm
+from ..simulation.physics import PlantOptions
+from ..tasks.orientation import as_rotation, rpy_matrix
 from ..tasks.paths import Circle, Line, Path, Waypoints
 from ..tasks.reference import CartesianReference
 from ..tasks.task import PositionTask, Task
 from ..tasks.timing import Quintic, TimingLaw, Trapezoidal
 from ..timegrid import TimeGrid
 from ..validation import (
+    FloatArray,
     as_flag,
     as_float_array,
     as_integer,
@@ -48,7 +52,8 @@ from .baselines import OPTION_KINDS as _OPTION_KINDS
 from .baselines import check_options
 from .builtin import builtin_scenarios, get_builtin
 from .lazy import names, resolve
-from .scenario import _REGISTERED_CONTROLLERS, Scenario
+from .posture import resolve_reference, resolve_weight
+from .scenario import _REGISTERED_CONTROLLERS, Scenario, assumed_bounds
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -73,6 +78,7 @@ _SECTIONS = (
     "initial",
     "controller",
     "options",
+    "plant",
 )
 
 
@@ -266,22 +272,26 @@ def scenario_from_dict(
             robot_table.setdefault("base_dir", str(base_dir))
         with located("[robot]"):
             robot, default_bounds = _build_robot(robot_table)
+        bounds_table = _table(data, "bounds")
         with located("[bounds]"):
-            bounds = _build_bounds(_table(data, "bounds"), robot.n_joints, default_bounds)
+            bounds, given = _build_bounds(bounds_table, robot, default_bounds)
+        task_table = _table(data, "task", required=True)
         with located("[task]"):
-            task = _build_task(_table(data, "task", required=True), robot)
+            task_table = relative_task(task_table, robot, _start_q(data, task_table, robot))
+            task = _build_task(task_table, robot)
             task.check_workspace()
         controller = _table(data, "controller")
+        urdf = robot_table.get("type") == "urdf"
         with located("[controller]"):
-            tuning, predictive = _build_controller(controller, robot.n_joints)
+            tuning, predictive = _build_controller(controller, robot, bounds, urdf)
         _check_duration(task, tuning)
         with located("[initial]"):
             q0 = _initial_configuration(_table(data, "initial"), robot, task, bounds, tuning)
+        with located("[controller]"):
+            tuning, predictive = _with_posture(controller, tuning, predictive, q0, bounds, urdf)
         # A real robot's reflexes bound its acceleration: k = 1 bounds the command's rate on
         # URDF robots unless the file says otherwise (the paper's planar formulation does not).
-        rate_limit = flag(
-            controller, "velocity_rate_limit", "[controller]", robot_table.get("type") == "urdf"
-        )
+        rate_limit = flag(controller, "velocity_rate_limit", "[controller]", urdf)
         scenario = Scenario(
             name=text(data, "name", top, default_name),
             description=text(data, "description", top, ""),
@@ -294,7 +304,11 @@ def scenario_from_dict(
             options=_option_tables(_table(data, "options")),
             velocity_rate_limit=rate_limit,
             paper_claims=flag(data, "paper_claims", top, False),
+            assumed_bounds=assumed_bounds(robot, bounds, given),
         )
+        if "plant" in data:  # plant = "mujoco", or a [plant] table with noise and delay
+            with located("[plant]"):
+                scenario.plant = PlantOptions.from_value(data["plant"])
         check_options(scenario)
         return scenario
     except ScenarioError:
@@ -383,25 +397,68 @@ def _bound_keys() -> tuple[str, ...]:
     return tuple(keys)
 
 
-def _build_bounds(table: Table, n: int, defaults: JointBounds | None) -> JointBounds:
+def _build_bounds(
+    table: Table, robot: Robot, defaults: JointBounds | None
+) -> tuple[JointBounds, dict[str, set[int]]]:
+    """The bounds of ``[bounds]`` over the robot's defaults, and the joints it sets.
+
+    A value is a number (every joint), a list (one per joint) or a table ``{joint name =
+    value}`` that sets the named joints and keeps the defaults of the others.
+
+    Returns:
+        The bounds, and ``{derivative name: indices of the joints the table sets}``.
+    """
     check_keys(table, _bound_keys(), "[bounds]")
+    n = robot.n_joints
+    names = joint_names(robot)
     values: dict[str, Any] = {}
+    given: dict[str, set[int]] = {}
     for d, name in enumerate(DERIVATIVE_NAMES):
         if defaults is not None:
-            lo, hi = defaults.of(d)
+            lo, hi = (np.array(side) for side in defaults.of(d))
         else:
             lo, hi = np.full(n, -np.inf), np.full(n, np.inf)
         if name in table:
             if f"{name}_min" in table or f"{name}_max" in table:
                 raise ScenarioError(f"[bounds] gives {name!r} together with {name}_min/_max")
-            limit = per_joint(table[name], n, f"[bounds] {name}", positive=True)
-            lo, hi = -limit, limit
-        if f"{name}_min" in table:
-            lo = per_joint(table[f"{name}_min"], n, f"[bounds] {name}_min")
-        if f"{name}_max" in table:
-            hi = per_joint(table[f"{name}_max"], n, f"[bounds] {name}_max")
+            joints, limit = _bound_values(table[name], hi, names, f"[bounds] {name}", True)
+            lo[joints], hi[joints] = -limit[joints], limit[joints]
+            given.setdefault(name, set()).update(joints)
+        for side, current in (("min", lo), ("max", hi)):
+            key = f"{name}_{side}"
+            if key in table:
+                joints, limit = _bound_values(table[key], current, names, f"[bounds] {key}")
+                current[joints] = limit[joints]
+                given.setdefault(name, set()).update(joints)
         values[f"{name}_min"], values[f"{name}_max"] = lo, hi
-    return JointBounds(**values)
+    return JointBounds(**values), given
+
+
+def _bound_values(
+    value: Any, default: FloatArray, names: tuple[str, ...], where: str, positive: bool = False
+) -> tuple[list[int], FloatArray]:
+    """The joints a bound sets and the values per joint (``default`` where it sets none)."""
+    n = len(names)
+    if not isinstance(value, dict):
+        return list(range(n)), per_joint(value, n, where, positive)
+    unknown = [key for key in value if key not in names]
+    if unknown:
+        raise ScenarioError(
+            f"{where} names the joint {unknown[0]!r}, which the robot does not have; its joints: "
+            f"{', '.join(names)}"
+        )
+    joints = [names.index(key) for key in value]
+    limits = np.array(default, dtype=float)
+    for key, i in zip(value, joints, strict=True):
+        if isinstance(value[key], bool | str | list | dict):
+            raise ScenarioError(f"{where}.{key} must be a number, got {value[key]!r}")
+        limits[i] = per_joint(value[key], 1, f"{where}.{key}")[0]
+        if positive and limits[i] < 0.0:
+            raise ScenarioError(
+                f"{where}.{key} must not be negative (it bounds to ± the value), got "
+                f"{limits[i]}; give the size of the bound"
+            )
+    return joints, limits
 
 
 _PATH_KEYS = {
@@ -448,6 +505,130 @@ def build_timing(table: Table, where: str = "[task]") -> TimingLaw:
 def path_keys(table: Table, where: str = "[task]") -> tuple[str, ...]:
     """Keys a task table may hold for its path and timing law."""
     return ("path", *_PATH_KEYS[_path_kind(table, where)], *_TIMING_KEYS)
+
+
+RELATIVE_TO = ("world", "start")
+"""Values of ``[task] relative_to``: coordinates in the world, or offsets from the start pose."""
+FRAMES = ("world", "tool")
+"""Values of ``[task] frame``: the axes of the offsets, the world's or the tool's at the start."""
+
+
+def _start_q(data: Mapping[str, Any], task: Table, robot: Robot) -> FloatArray | None:
+    """``[initial] q`` when the task is relative to the start pose (None otherwise)."""
+    if task.get("relative_to", "world") != "start":
+        return None
+    initial = _table(data, "initial")
+    if "q" not in initial:
+        raise ScenarioError(
+            "[task] relative_to = 'start' needs [initial] q: the start pose is the end "
+            "effector's pose at that configuration"
+        )
+    with located("[initial]"):
+        return as_float_array("q", initial["q"], (robot.n_joints,))
+
+
+def relative_task(table: Table, robot: Robot, q0: FloatArray | None) -> Table:
+    """The task table in world coordinates: ``relative_to`` and ``frame`` applied and removed.
+
+    With ``relative_to = "start"`` the points (``center``, ``start``, ``end``, ``points``) are
+    offsets d from the end effector's start position p0 = f(q0): p = p0 + R d, with R = I for
+    ``frame = "world"`` (world axes) and R = R0, the start orientation, for ``frame = "tool"``
+    (the tool's axes at the start); a circle's ``basis`` turns with R; a line's ``start``
+    defaults to the start pose. A pose task's orientations (``orientation``/``rpy``, and
+    ``orientation_end``/``rpy_end``) are rotations relative to R0: about the tool's axes
+    (R0 R_rel) for ``frame = "tool"``, about the world's (R_rel R0) for ``"world"``; without
+    one the start orientation is kept.
+
+    Args:
+        table: The ``[task]`` table.
+        robot: The robot (a ``frame_pose`` method for ``frame = "tool"`` and orientations).
+        q0: The start configuration (``[initial] q``); needed with ``relative_to = "start"``.
+
+    Raises:
+        ScenarioError: An unknown ``relative_to`` or ``frame``, ``frame`` without
+            ``relative_to = "start"``, a tool frame on a robot without orientation, or an
+            offset of the wrong shape.
+    """
+    where = "[task]"
+    relative_to = text(table, "relative_to", where, "world")
+    frame = text(table, "frame", where, "world")
+    if relative_to not in RELATIVE_TO:
+        raise ScenarioError(
+            f"{where} relative_to must be {' or '.join(map(repr, RELATIVE_TO))}, got "
+            f"{relative_to!r}"
+        )
+    if frame not in FRAMES:
+        raise ScenarioError(
+            f"{where} frame must be {' or '.join(map(repr, FRAMES))}, got {frame!r}"
+        )
+    rest = {key: value for key, value in table.items() if key not in ("relative_to", "frame")}
+    if relative_to == "world":
+        if "frame" in table:
+            raise ScenarioError(
+                f"{where} frame applies to relative_to = 'start' only (world coordinates have "
+                "the world's axes); add relative_to = 'start' or remove frame"
+            )
+        return rest
+    if q0 is None:  # pragma: no cover - scenario_from_dict reads [initial] q first
+        raise ScenarioError(f"{where} relative_to = 'start' needs the start configuration")
+    p0, R0 = _start_pose(robot, q0)
+    if frame == "tool" and R0 is None:
+        raise ScenarioError(
+            f"{where} frame = 'tool' needs a robot with an orientation (type 'urdf'); "
+            f"{robot!r} has a position only: use frame = 'world'"
+        )
+    axes = np.eye(p0.size) if frame == "world" or R0 is None else R0
+
+    def moved(key: str, value: Any, shape: tuple[int | None, ...]) -> list[Any]:
+        offsets = as_float_array(key, value, shape)
+        return (p0 + offsets @ axes.T).tolist()
+
+    dim = (p0.size,)
+    kind = text(rest, "path", where, "circle")
+    if kind == "line":  # from the start pose unless it says otherwise
+        rest["start"] = moved("start", rest.get("start", np.zeros(p0.size)), dim)
+    for key, many in _RELATIVE_POINTS.get(kind, {}).items():
+        if key in rest:
+            rest[key] = moved(key, rest[key], (None, p0.size) if many else dim)
+    if kind == "circle" and "basis" in rest:  # directions: turned, not moved
+        rest["basis"] = (as_float_array("basis", rest["basis"], (2, p0.size)) @ axes.T).tolist()
+    if R0 is not None:
+        _relative_orientations(rest, R0, frame)
+    return rest
+
+
+# path kind: {key of a point or of points: whether it holds several points}
+_RELATIVE_POINTS: dict[str, dict[str, bool]] = {
+    "line": {"end": False},
+    "circle": {"center": False},
+    "waypoints": {"points": True},
+}
+
+
+def _start_pose(robot: Robot, q0: FloatArray) -> tuple[FloatArray, FloatArray | None]:
+    """p0 [m] and R0 (None for a robot without orientation) of the end effector at q0."""
+    frame_pose = getattr(robot, "frame_pose", None)
+    if callable(frame_pose):
+        p0, R0 = frame_pose(q0)
+        return np.asarray(p0, dtype=float), np.asarray(R0, dtype=float)
+    return np.asarray(robot.position(q0), dtype=float), None
+
+
+def _relative_orientations(table: Table, R0: FloatArray, frame: str) -> None:
+    """Orientations relative to R0 made absolute in place (R0 kept for a pose without one)."""
+    for matrix_key, rpy_key in (("orientation", "rpy"), ("orientation_end", "rpy_end")):
+        if matrix_key in table and rpy_key in table:
+            raise ScenarioError(f"[task] gives both {matrix_key!r} and {rpy_key!r}")
+        if rpy_key in table:
+            relative = rpy_matrix(as_float_array(rpy_key, table.pop(rpy_key), (3,)))
+        elif matrix_key in table:
+            relative = as_rotation(matrix_key, table[matrix_key])
+        elif matrix_key == "orientation" and table.get("type") == "pose":
+            relative = np.eye(3)  # keep the start orientation
+        else:
+            continue
+        absolute = R0 @ relative if frame == "tool" else relative @ R0
+        table[matrix_key] = absolute.tolist()
 
 
 def _build_task(table: Table, robot: Robot) -> Task:
@@ -499,14 +680,24 @@ _GRID_FORMS: dict[str, tuple[str, ...]] = {
 _GRID_LISTS = {"step_starts", "control_ends", "prediction_times"}  # the keys holding times [s]
 
 
-def _build_grid(value: Any, sample_time: float, tail: Any) -> TimeGrid:
+FOUR_STEP_CONTROL, FOUR_STEP_FACTOR = 4, 8.0
+"""The default grid of URDF robots (``grid = "four-step"``): 4 input steps growing 8-fold over
+Table 1's prediction instants, the ``panda-circle`` built-in's. On a 7-joint arm its cycle is
+about half Table 1's, and every fallback level fits a 1 ms period (docs/performance.md,
+"Fallback cycles"); Table 1's does not."""
+
+
+def _build_grid(value: Any, sample_time: float, tail: Any, urdf: bool = False) -> TimeGrid:
+    if value == "four-step" or (value is None and urdf):
+        return TimeGrid.growing(sample_time, FOUR_STEP_CONTROL, FOUR_STEP_FACTOR, tail)
     if value is None or value == "table1":
         return TimeGrid.table1(sample_time, tail)
     if value == "doubling":
         return TimeGrid.doubling(sample_time, tail)
     if not isinstance(value, dict):
         raise ScenarioError(
-            f"[controller] grid must be 'table1', 'doubling' or a table, got {value!r}"
+            f"[controller] grid must be 'table1', 'four-step', 'doubling' or a table, got "
+            f"{value!r}"
         )
     where = "[controller.grid]"
     form = next((key for key in _GRID_FORMS if key in value), None)
@@ -571,31 +762,60 @@ _PARSERS: dict[str, Callable[[Table, str, str], Any]] = {
 }
 
 
-def _build_controller(table: Table, n: int) -> tuple[Tuning, PredictiveConfig]:
-    """The scenario's shared tuning and its predictive controller, from ``[controller]``."""
+def _build_controller(
+    table: Table, robot: Robot, bounds: JointBounds, urdf: bool
+) -> tuple[Tuning, PredictiveConfig]:
+    """The scenario's shared tuning and its predictive controller, from ``[controller]``.
+
+    q̄ is set once the initial configuration is known (:func:`_with_posture`); W here:
+    ``range_weight``, by default ``"range"`` on URDF robots and ``"identity"`` (the paper's)
+    on the others (:mod:`predik.scenarios.posture`).
+    """
     check_keys(table, _CONTROLLER_KEYS, "[controller]")
     where = "[controller]"
+    n = robot.n_joints
     sample_time = number(table, "sample_time", where, 1e-3)
-    tail = text(table, "tail", where, "zero")
+    tail = text(table, "tail", where, "viable" if urdf else "zero")
+    weight = table.get("range_weight", "range" if urdf else "identity")
+    reference = table.get("range_reference")
+    if reference is not None and not isinstance(reference, str):
+        resolve_reference(reference, bounds.mid_range, bounds, where)  # named before q0's search
     tuning = Tuning(
         sample_time=sample_time,
         input_weight=number(table, "input_weight", where, 5e-3),
-        range_weight=table.get("range_weight"),
-        range_reference=table.get("range_reference"),
+        range_weight=resolve_weight(weight, robot, bounds, where),
         **{key: _PARSERS[key](table, key, where) for key in _SHARED if key in table},
     )
-    tuning.weight_matrix(n)  # W and q̄ have the arm's shape
-    if tuning.range_reference is not None:
-        as_float_array("range_reference", tuning.range_reference, (n,))
+    tuning.weight_matrix(n)  # W has the arm's shape
     check_settings(tuning.solver, tuning.solver_settings)
     options = {key: _PARSERS[key](table, key, where) for key in _PASSED_THROUGH if key in table}
     predictive = PredictiveConfig.from_tuning(
         tuning,
         order=integer(table, "order", where, 2),
-        grid=_build_grid(table.get("grid"), sample_time, tail),
+        grid=_build_grid(table.get("grid"), sample_time, tail, urdf),
         cost=_build_cost(table, tuning),
         **options,
     )
+    return tuning, predictive
+
+
+def _with_posture(
+    table: Table,
+    tuning: Tuning,
+    predictive: PredictiveConfig,
+    q0: FloatArray,
+    bounds: JointBounds,
+    urdf: bool,
+) -> tuple[Tuning, PredictiveConfig]:
+    """The tuning with q̄ of ``range_reference``, the joint-range cost rebuilt with it.
+
+    ``range_reference`` defaults to ``"initial"`` on URDF robots, else ``"mid-range"``.
+    """
+    where = "[controller]"
+    value = table.get("range_reference", "initial" if urdf else "mid-range")
+    tuning = replace(tuning, range_reference=resolve_reference(value, q0, bounds, where))
+    if text(table, "cost", where, "joint-range") == "joint-range":
+        predictive = replace(predictive, cost=tuning.cost())
     return tuning, predictive
 
 

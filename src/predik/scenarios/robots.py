@@ -42,7 +42,8 @@ from ..tasks.timing import Trapezoidal
 from ..timegrid import TimeGrid
 from ..validation import FloatArray, as_float_array
 from .loader import build_path, build_timing, check_keys, path_keys, text
-from .scenario import Scenario
+from .posture import posture_weights
+from .scenario import Scenario, assumed_bounds
 
 PANDA_CIRCLE_RADIUS = 0.15  # [m]
 PANDA_CIRCLE_DURATION = 4.0  # [s]
@@ -81,7 +82,12 @@ def panda_circle() -> Scenario:
     task = PoseTask(robot, reference, FixedOrientation(R0))
     task.check_workspace()
     check_initial_error(task, q0, 1e-9)
-    tuning = Tuning(sample_time=1e-3, input_weight=5e-3, range_reference=q0)
+    tuning = Tuning(
+        sample_time=1e-3,
+        input_weight=5e-3,
+        range_weight=posture_weights(robot, robot.bounds),
+        range_reference=q0,
+    )
     return Scenario(
         name="panda-circle",
         description="Franka Panda, circle r = 0.15 m in a vertical plane, orientation fixed, 4 s",
@@ -94,6 +100,7 @@ def panda_circle() -> Scenario:
             tuning, order=2, grid=TimeGrid.growing(1e-3, n_control=4, factor=8.0, tail="viable")
         ),
         velocity_rate_limit=True,
+        assumed_bounds=assumed_bounds(robot, robot.bounds),
     )
 
 
@@ -115,7 +122,12 @@ def ur5_line() -> Scenario:
     line = Line(p0, p0 + np.asarray(UR5_LINE_DISPLACEMENT))
     task = PositionTask(robot, CartesianReference(line, Trapezoidal(UR5_LINE_DURATION, 0.5)))
     task.check_workspace()
-    tuning = Tuning(sample_time=1e-3, input_weight=5e-3, range_reference=q0)
+    tuning = Tuning(
+        sample_time=1e-3,
+        input_weight=5e-3,
+        range_weight=posture_weights(robot, robot.bounds),
+        range_reference=q0,
+    )
     return Scenario(
         name="ur5-line",
         description="UR5, straight line of 0.36 m in 3 s, position only (3 redundant joints)",
@@ -128,6 +140,7 @@ def ur5_line() -> Scenario:
             tuning, order=2, grid=TimeGrid.table1(1e-3, tail="viable")
         ),
         velocity_rate_limit=True,
+        assumed_bounds=assumed_bounds(robot, robot.bounds),
     )
 
 
@@ -138,19 +151,49 @@ def robot_home(name: str) -> FloatArray:
 
 # --- TOML: robot type "urdf" and task type "pose" -------------------------------------------
 
-_URDF_KEYS = ("model", "urdf", "end_effector", "locked_joints", "acceleration", "jerk", "base_dir")
+_URDF_KEYS = (
+    "model",
+    "urdf",
+    "end_effector",
+    "frame_type",
+    "locked_joints",
+    "active_joints",
+    "tool_offset",
+    "tool_rpy",
+    "acceleration",
+    "jerk",
+    "base_dir",
+)
 
 
 def urdf_robot(table: dict[str, Any]) -> tuple[Robot, JointBounds | None]:
-    """``[robot] type = "urdf"``: ``model = "panda"`` or ``urdf = "path.urdf"``, and options."""
+    """``[robot] type = "urdf"``: ``model = "panda"`` or ``urdf = "path.urdf"``, and options.
+
+    Options: ``end_effector`` (required with ``urdf``), ``frame_type`` (to choose among frames
+    of one name), ``locked_joints`` or ``active_joints``, ``tool_offset`` [m] and ``tool_rpy``
+    [rad] (the TCP in the end-effector frame), ``acceleration`` and ``jerk``.
+    """
     where = "[robot] (type 'urdf')"
     check_keys(table, _URDF_KEYS, where)
     if ("model" in table) == ("urdf" in table):
         raise ScenarioError(f"{where} needs exactly one of the keys 'model' and 'urdf'")
+    if "locked_joints" in table and "active_joints" in table:
+        raise ScenarioError(
+            f"{where} gives both 'locked_joints' and 'active_joints'; give one (active_joints "
+            "locks every other joint at its neutral position)"
+        )
     locked = _locked_joints(table.get("locked_joints"), where)
+    active = _active_joints(table.get("active_joints"), where)
     end_effector = table.get("end_effector")
     if end_effector is not None:
         end_effector = text(table, "end_effector", "[robot]")
+    frame_type = None if "frame_type" not in table else text(table, "frame_type", "[robot]")
+    options: dict[str, Any] = {
+        "active_joints": active,
+        "frame_type": frame_type,
+        "tool_offset": table.get("tool_offset"),
+        "tool_rpy": table.get("tool_rpy"),
+    }
     if "model" in table:
         robot = PinocchioRobot.from_model(
             text(table, "model", "[robot]"),
@@ -158,6 +201,7 @@ def urdf_robot(table: dict[str, Any]) -> tuple[Robot, JointBounds | None]:
             locked,
             table.get("acceleration"),
             table.get("jerk"),
+            **options,
         )
     else:
         if end_effector is None:
@@ -169,9 +213,23 @@ def urdf_robot(table: dict[str, Any]) -> tuple[Robot, JointBounds | None]:
         if not path.is_absolute() and "base_dir" in table:
             path = FilePath(str(table["base_dir"])) / path
         robot = PinocchioRobot(
-            path, end_effector, locked or (), table.get("acceleration"), table.get("jerk")
+            path,
+            end_effector,
+            locked or (),
+            table.get("acceleration"),
+            table.get("jerk"),
+            **options,
         )
     return robot, robot.bounds
+
+
+def _active_joints(value: Any, where: str) -> list[str] | None:
+    """``active_joints``: a list of joint names (the others are locked)."""
+    if value is None:
+        return None
+    if not isinstance(value, list) or not all(isinstance(name, str) for name in value):
+        raise ScenarioError(f"{where} active_joints must be a list of joint names, got {value!r}")
+    return value
 
 
 def _locked_joints(value: Any, where: str) -> list[str] | dict[str, Any] | None:
@@ -266,6 +324,14 @@ def make_pink(scenario: Scenario, order: int | None) -> Controller:
         )
     tuning = scenario.tuning
     posture = scenario.q0 if tuning.range_reference is None else tuning.range_reference
+    # The scenario's bounds and start tolerance, as every controller of a comparison gets; the
+    # rate of the velocity bounded as predik's k = 1 controllers bound it on URDF robots.
     return PinkController(
-        scenario.robot, scenario.task, scenario.bounds, tuning.sample_time, posture=posture
+        scenario.robot,
+        scenario.task,
+        scenario.bounds,
+        tuning.sample_time,
+        posture=posture,
+        start_tolerance=tuning.start_tolerance,
+        acceleration_limit=scenario.velocity_rate_limit,
     )

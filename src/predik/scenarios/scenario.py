@@ -7,8 +7,9 @@ The controller kinds and the peer baselines of ``predik compare`` are the tables
 
 from __future__ import annotations
 
+import importlib.util
 import sys
-from collections.abc import Callable
+from collections.abc import Callable, Collection, Mapping, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -18,8 +19,10 @@ from ..controllers.base import Controller
 from ..controllers.predictive import SHARED_FIELDS, PredictiveConfig, PredictiveController
 from ..controllers.tuning import Tuning
 from ..exceptions import InvalidInputError
-from ..limits.bounds import JointBounds
-from ..robots.base import Robot
+from ..limits.bounds import DERIVATIVE_NAMES, JointBounds
+from ..robots.base import Robot, joint_names, joint_types, joint_unit
+from ..simulation.metrics import AssumedBound
+from ..simulation.physics import PlantOptions
 from ..tasks.task import Task
 from ..validation import FloatArray, as_float_array, as_order
 from .baselines import make_local_qp, make_pinv
@@ -93,6 +96,14 @@ class Scenario:
             paper's planar arm, whose formulation (3) bounds velocity only.
         paper_claims: Whether ``predik compare`` measures the paper's claims (Section 4) on
             this scenario: true for the paper's experiment, and for files that ask for it.
+        assumed_bounds: The bounds of ``bounds`` that no source gave (:func:`assumed_bounds`):
+            predik's generic acceleration and jerk on a URDF without a datasheet, unless the
+            file sets them. The command line warns of them and the metrics list them.
+        comparison_runs: The ``(kind, order)`` runs of ``predik compare`` on this scenario;
+            None: the default runs and the peer baselines (``panda-teleop``: the predictive
+            controller at k = 3 and pink).
+        plant: The plant that executes the commands (a file's ``plant``; ``--plant`` on the
+            command line overrides it): the exact integrator by default.
     """
 
     name: str
@@ -106,6 +117,9 @@ class Scenario:
     options: dict[str, Any] = field(default_factory=dict)
     velocity_rate_limit: bool = False
     paper_claims: bool = False
+    assumed_bounds: tuple[AssumedBound, ...] = ()
+    comparison_runs: tuple[tuple[str, int], ...] | None = None
+    plant: PlantOptions = field(default_factory=PlantOptions)
 
     def __post_init__(self) -> None:
         if self.predictive.grid.sample_time != self.tuning.sample_time:
@@ -175,6 +189,63 @@ class Scenario:
         return factory(self, None if order is None else as_order(order))
 
 
+def assumed_bounds(
+    robot: Robot, bounds: JointBounds, given: Mapping[str, Collection[int]] | None = None
+) -> tuple[AssumedBound, ...]:
+    """The bounds of ``bounds`` that the robot's ``bound_sources`` calls assumed.
+
+    A :class:`~predik.robots.pinocchio.PinocchioRobot` assumes the acceleration and jerk bounds
+    a URDF cannot hold (10 rad/s² and 5000 rad/s³, or a named model's assumed values) unless
+    they are given; robots without ``bound_sources`` assume none.
+
+    Args:
+        robot: The robot.
+        bounds: The scenario's bounds (the values reported).
+        given: ``{derivative name: joint indices}`` the scenario sets itself (its
+            ``[bounds]``): not assumed.
+
+    Returns:
+        One entry per joint and assumed derivative, with the unit of the joint's type.
+    """
+    sources = getattr(robot, "bound_sources", {})
+    given = given or {}
+    names, types = joint_names(robot), joint_types(robot)
+    records = []
+    for d, derivative in enumerate(DERIVATIVE_NAMES):
+        if not str(sources.get(derivative, "")).startswith("assumed"):
+            continue
+        lo, hi = bounds.of(d)
+        for i in sorted(set(range(bounds.n_joints)) - set(given.get(derivative, ()))):
+            records.append(
+                AssumedBound(
+                    joint=names[i],
+                    derivative=derivative,
+                    value=float(max(-lo[i], hi[i])),
+                    unit=joint_unit(types[i], d),
+                )
+            )
+    return tuple(records)
+
+
+def assumed_bounds_note(records: Sequence[AssumedBound]) -> str:
+    """One sentence on the assumed bounds ("" if none), for the command line and metrics.md."""
+    if not records:
+        return ""
+    groups: dict[tuple[str, float, str], list[str]] = {}
+    for record in records:
+        key = (record["derivative"], record["value"], record["unit"])
+        groups.setdefault(key, []).append(record["joint"])
+    parts = [
+        f"{derivative} ±{value:g} {unit} ({', '.join(joints)})"
+        for (derivative, value, unit), joints in groups.items()
+    ]
+    return (
+        "assumed bounds (neither the URDF nor the scenario gives them): "
+        + "; ".join(parts)
+        + ". Set the robot's own in [bounds] (per joint: acceleration = {joint_name = value})."
+    )
+
+
 def make_predictive(scenario: Scenario, order: int | None) -> Controller:
     """The predictive controller of the scenario, at ``order`` (default: the scenario's).
 
@@ -194,6 +265,12 @@ def _has_urdf_robot(scenario: Scenario) -> bool:
     return module is not None and isinstance(scenario.robot, module.PinocchioRobot)
 
 
+def _has_urdf_robot_and_mink(scenario: Scenario) -> bool:
+    """A URDF robot, and mink and MuJoCo installed (looked for without importing them)."""
+    found = all(importlib.util.find_spec(name) is not None for name in ("mink", "mujoco"))
+    return found and _has_urdf_robot(scenario)
+
+
 # name: factory(scenario, order), or "module:function" of the [robots] extra, imported on first
 # use (predik.scenarios.lazy); controller_kinds() lists the latter when Pinocchio is installed.
 _CONTROLLERS: dict[str, ControllerFactory | str] = {
@@ -201,10 +278,12 @@ _CONTROLLERS: dict[str, ControllerFactory | str] = {
     "local-qp": make_local_qp,
     "pinv": make_pinv,
     "pink": "predik.scenarios.robots:make_pink",
+    "mink": "predik.scenarios.mujoco:make_mink",
 }
 
 # name: (order k, applies(scenario)): the controller kinds ``predik compare`` runs after its
 # DEFAULT_RUNS (predik.comparison), on the scenarios they apply to.
 _PEERS: dict[str, Peer] = {
     "pink": (1, _has_urdf_robot),
+    "mink": (1, _has_urdf_robot_and_mink),
 }

@@ -1,4 +1,4 @@
-"""Closed loop: plant, logging, metrics."""
+"""Closed loop: plant, robot protocol, paced loop, logging, metrics."""
 
 from .log import RunLog
 from .loop import RunResult, simulate
@@ -13,14 +13,19 @@ from .metrics import (
     saturated_cycles,
 )
 from .plant import IntegratorPlant
+from .realtime import JointCommand, Pacer, RobotInterface, SimulatedRobot
 
 __all__ = [
     "METRICS_SCHEMA",
     "IntegratorPlant",
+    "JointCommand",
     "MetricsTable",
+    "Pacer",
+    "RobotInterface",
     "RunLog",
     "RunMetrics",
     "RunResult",
+    "SimulatedRobot",
     "bound_violations",
     "compute_metrics",
     "joint_profiles",

@@ -31,6 +31,15 @@ class RunLog:
         order: k.
         sample_time: T [s].
         cycles_done: Cycles actually run (less than N if interrupted).
+        scenario: What the run was made on: the scenario's name, or what ``predik run`` was
+            given (a built-in name or a TOML file's absolute path), so that ``predik view``
+            can redraw it; ``""`` if unknown.
+        controller: The controller's name (``""`` if unknown).
+        prediction: Optional, ``simulate(record_prediction=True)``: the joint positions q̂ the
+            cycle's accepted plan predicts at t + τ_1 … t + τ_p, ``(N, p, n)`` (NaN for
+            cycles without one: faults, or controllers that do not predict); ``None``: not
+            recorded.
+        prediction_times: τ_1 … τ_p [s] of ``prediction``, ``(p,)``; ``None`` with it.
     """
 
     time: FloatArray
@@ -47,6 +56,10 @@ class RunLog:
     order: int
     sample_time: float
     cycles_done: int = 0
+    scenario: str = ""
+    controller: str = ""
+    prediction: FloatArray | None = None
+    prediction_times: FloatArray | None = None
 
     @staticmethod
     def nbytes_for(cycles: int, n_joints: int, order: int) -> int:
@@ -93,6 +106,10 @@ class RunLog:
             self.order,
             self.sample_time,
             N,
+            self.scenario,
+            self.controller,
+            None if self.prediction is None else self.prediction[:N],
+            self.prediction_times,
         )
 
     @property
@@ -103,20 +120,28 @@ class RunLog:
     def save(self, path: str | PathLike[str]) -> Path:
         """Write every field to a compressed ``.npz`` archive at exactly ``path``.
 
+        Optional fields that are ``None`` are left out (:meth:`load` restores them as None).
+
         Returns:
             The path written (NumPy's own ``savez`` would append ``.npz`` to another suffix).
         """
         target = Path(path)
         with target.open("wb") as file:
-            np.savez_compressed(file, **{f.name: getattr(self, f.name) for f in fields(self)})
+            arrays = {f.name: getattr(self, f.name) for f in fields(self)}
+            np.savez_compressed(file, **{k: v for k, v in arrays.items() if v is not None})
         return target
 
     @classmethod
     def load(cls, path: str | PathLike[str]) -> RunLog:
-        """Read a log written by :meth:`save`."""
+        """Read a log written by :meth:`save`.
+
+        Fields the file lacks (a log of an older predik) take their defaults.
+        """
         with np.load(path) as data:
-            values = {f.name: data[f.name] for f in fields(cls)}
+            values = {f.name: data[f.name] for f in fields(cls) if f.name in data}
         values["order"] = int(values["order"])
+        for name in ("scenario", "controller"):
+            values[name] = str(values.get(name, ""))
         values["sample_time"] = float(values["sample_time"])
         values["cycles_done"] = int(values["cycles_done"])
         return cls(**values)

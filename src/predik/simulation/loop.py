@@ -2,21 +2,36 @@
 
 from __future__ import annotations
 
+import gc
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Protocol, runtime_checkable
 
+import numpy as np
 from numpy.typing import ArrayLike
 
 from ..controllers.base import Controller
+from ..cycle.ladder import Level
 from ..exceptions import InvalidInputError
-from ..validation import as_float_array, as_positive_float
+from ..validation import FloatArray, as_float_array, as_positive_float
 from .log import RunLog
-from .metrics import RunMetrics, compute_metrics
+from .metrics import AssumedBound, RunMetrics, compute_metrics
+from .physics import PhysicsRobot
 from .plant import IntegratorPlant
+from .realtime import JointCommand, Pacer, RobotInterface, SimulatedRobot
 
 Progress = Callable[[int, int], None]
+
+
+@runtime_checkable
+class Predicting(Protocol):
+    """A controller that predicts its joint positions over a horizon (the predictive one)."""
+
+    def predicted(self, derivative: int = 0) -> FloatArray:
+        """q̂^(d) of the last accepted plan at the prediction instants, ``(p, n)``."""
+        ...
 
 
 DEFAULT_MEMORY_LIMIT = 4 * 2**30
@@ -84,6 +99,10 @@ def simulate(
     progress_every: int = 100,
     range_reference: ArrayLike | None = None,
     max_memory: int | None = None,
+    record_prediction: bool = False,
+    assumed_bounds: Sequence[AssumedBound] = (),
+    robot: RobotInterface | None = None,
+    realtime: bool = False,
 ) -> RunResult:
     """Run ``controller`` in closed loop from ξ0 for ``duration`` seconds.
 
@@ -99,6 +118,19 @@ def simulate(
         max_memory: Largest memory [bytes] the log and its metrics may take (twice the log's
             arrays, :meth:`RunLog.nbytes_for`); None: :func:`memory_limit`. The run is refused
             before its first cycle beyond it.
+        record_prediction: Log each cycle's predicted joint positions q̂ at t + τ_i
+            (:attr:`RunLog.prediction`, ``p n`` more numbers per cycle, counted against
+            ``max_memory``) when the controller predicts them (the predictive controller);
+            the viewer draws them as the ghost path of the horizon.
+        assumed_bounds: The bounds of the controller's that were assumed (a scenario's
+            :attr:`~predik.scenarios.Scenario.assumed_bounds`), written into the metrics.
+        robot: The robot the commands go to and the states come from
+            (:class:`~predik.simulation.realtime.RobotInterface`); default the exact integrator
+            plant from ξ0 (:class:`~predik.simulation.realtime.SimulatedRobot`). A robot's
+            first :meth:`~predik.simulation.realtime.RobotInterface.read` must equal ξ0.
+        realtime: Pace the loop at the sample rate on the wall clock
+            (:class:`~predik.simulation.realtime.Pacer`) and add ``realtime`` (deadline misses,
+            latency) to the metrics.
 
     Returns:
         The log and metrics. A ``KeyboardInterrupt`` ends the run early: the cycles run so far
@@ -128,17 +160,37 @@ def simulate(
         )
     if max_memory is not None:
         as_positive_float("max_memory", max_memory)
-    check_log_memory(cycles, n, k, T, max_memory)
+    predicts = record_prediction and isinstance(controller, Predicting)
+    taus = _prediction_times(controller) if predicts else None
+    predictor = controller if taus is not None and isinstance(controller, Predicting) else None
+    extra = 0 if taus is None else 8 * cycles * taus.size * n  # the prediction array [bytes]
+    limit = memory_limit() if max_memory is None else max_memory
+    check_log_memory(cycles, n, k, T, limit - 2 * extra)  # the log and its metrics' copy
     controller.task.check_workspace()
-    plant = IntegratorPlant(k, n, T)
-    log = RunLog.allocate(cycles, n, k, T)
     state = as_float_array("initial state", xi0, (n * k,))
+    robot = SimulatedRobot(k, state, T) if robot is None else _checked_robot(robot, n, k, T)
+    plant = IntegratorPlant(k, n, T)  # the state each command leads to, for the robot
+    pacer = Pacer(T, cycles) if realtime else None
+    log = RunLog.allocate(cycles, n, k, T)
+    log.scenario, log.controller = scenario, controller.name
+    if taus is not None:
+        log.prediction = np.full((cycles, taus.size, n), np.nan)
+        log.prediction_times = taus
+    predictions = log.prediction
     controller.reset(state, 0.0)
     log.state[0] = state.reshape(n, k)
     interrupted = False
+    if pacer is not None:  # a full collection can take milliseconds: none while paced
+        gc.collect()
+        gc.disable()
     try:
         for i in range(cycles):
             t = i * T
+            if pacer is not None:
+                pacer.wait(i)
+            if i > 0:
+                state = robot.read()
+                log.state[i] = state.reshape(n, k)
             start = time.perf_counter()
             result = controller.step(state, t)
             log.cycle_time[i] = time.perf_counter() - start
@@ -150,16 +202,28 @@ def simulate(
             log.solves[i] = result.solves
             log.time_scaling[i] = result.time_scaling
             log.task_time[i + 1] = log.task_time[i] + result.time_scaling * T
-            state = plant.advance(state, result.command)
-            log.state[i + 1] = state.reshape(n, k)
+            if predictor is not None and predictions is not None and result.level != Level.FAULT:
+                predictions[i] = predictor.predicted(0)
+            robot.write(
+                JointCommand.from_end_state(result.command, plant.advance(state, result.command), k)
+            )
+            if pacer is not None:
+                pacer.sent(i)
             log.cycles_done = i + 1
             if progress is not None and (i + 1) % progress_every == 0:
                 progress(i + 1, cycles)
     except KeyboardInterrupt:
         interrupted = True
+    finally:
+        if pacer is not None:
+            gc.enable()
+    log.state[log.cycles_done] = robot.read().reshape(n, k)
     if progress is not None:
         progress(log.cycles_done, cycles)
     log = log.trimmed()
+    physics = robot if isinstance(robot, PhysicsRobot) else None
+    if physics is not None:  # the states the plant went through, not the noisy ones it reported
+        log.state[:] = physics.executed_states()[: log.cycles_done + 1]
     metrics = compute_metrics(
         log,
         controller.task,
@@ -171,5 +235,33 @@ def simulate(
         range_reference=None
         if range_reference is None
         else as_float_array("range_reference", range_reference, (n,)),
+        assumed_bounds=assumed_bounds,
+        plant=None if physics is None else physics.plant_metrics(),
     )
+    if pacer is not None:
+        metrics["realtime"] = pacer.stats(log.cycles_done)
     return RunResult(log, metrics, interrupted)
+
+
+def _checked_robot(robot: RobotInterface, n: int, k: int, T: float) -> RobotInterface:
+    """``robot`` if it matches the controller's joints, order and sample time."""
+    if not isinstance(robot, RobotInterface):
+        raise InvalidInputError(
+            f"robot must implement RobotInterface (n_joints, order, sample_time, read(), "
+            f"write()), got {type(robot).__name__}"
+        )
+    found = (robot.n_joints, robot.order, robot.sample_time)
+    if found[:2] != (n, k) or not np.isclose(found[2], T, rtol=1e-12, atol=0.0):
+        raise InvalidInputError(
+            f"the robot has {found[0]} joints, order {found[1]} and sample time {found[2]} s; "
+            f"the controller {n}, {k} and {T} s: build them alike"
+        )
+    return robot
+
+
+def _prediction_times(controller: Controller) -> FloatArray | None:
+    """τ_1 … τ_p [s] of a predicting controller's grid, or None if it has none."""
+    model = getattr(controller, "model", None)
+    grid = getattr(model, "grid", None)
+    taus = getattr(grid, "prediction_times", None)
+    return None if taus is None else np.array(taus, dtype=float)

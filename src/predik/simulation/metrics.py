@@ -17,7 +17,7 @@ computed. Add a :class:`Column` to :data:`TABLE_COLUMNS` to show it in the table
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Annotated, Any, TypedDict, get_args, get_origin, get_type_hints
 
@@ -56,7 +56,7 @@ LEVEL_NAMES: tuple[str, ...] = tuple(level.name.lower() for level in Level)
 """The keys of ``levels``: each :class:`~predik.cycle.ladder.Level`, lower-case."""
 
 
-class Violation(TypedDict):
+class _RequiredViolation(TypedDict):
     """Largest excess beyond each bound over all samples and joints (0: none)."""
 
     position: Annotated[float, Doc("Largest excess beyond a position bound [rad].")]
@@ -66,6 +66,21 @@ class Violation(TypedDict):
         Doc(
             "Largest excess beyond an acceleration bound [rad/s²] (for k = 1: of the finite "
             "difference of the commanded velocity)."
+        ),
+    ]
+
+
+class Violation(_RequiredViolation, total=False):
+    """Largest excess beyond each bound over all samples and joints (0: none).
+
+    ``jerk`` is there when some joint has a finite jerk bound.
+    """
+
+    jerk: Annotated[
+        float,
+        Doc(
+            "Largest excess beyond a jerk bound [rad/s³] (for k ≤ 2: of the finite difference "
+            "of the acceleration); present when some joint has a finite jerk bound."
         ),
     ]
 
@@ -118,6 +133,17 @@ class RangeUsage(TypedDict):
     max: Annotated[float, Doc("Largest over samples and joints [-].")]
 
 
+class AssumedBound(TypedDict):
+    """A bound that no source gave (not the URDF, a datasheet or the scenario): predik's guess."""
+
+    joint: Annotated[str, Doc("Joint name (the URDF's; 'joint i' for robots without names).")]
+    derivative: Annotated[str, Doc("The bounded derivative: 'acceleration' or 'jerk'.")]
+    value: Annotated[
+        float, Doc("The symmetric bound assumed [rad/s² or m/s², rad/s³ or m/s³: see unit].")
+    ]
+    unit: Annotated[str, Doc("Its unit, by joint type ('rad/s²', 'm/s²', …).")]
+
+
 class _RequiredMetrics(TypedDict):
     """The keys of every run (see :class:`RunMetrics`)."""
 
@@ -163,6 +189,38 @@ class _RequiredMetrics(TypedDict):
     saturated_cycles: Annotated[
         int, Doc("Cycles with some joint's command u = q^(k) at its bound (within 1e-9).")
     ]
+    assumed_bounds: Annotated[
+        list[AssumedBound],
+        Doc(
+            "The bounds of the run that predik assumed, one entry per joint and derivative "
+            "(empty: every bound came from the URDF, a datasheet or the scenario)."
+        ),
+    ]
+
+
+class Latency(TypedDict):
+    """How long after its period began each command was written [s]."""
+
+    median: Annotated[float, Doc("Median over the cycles [s].")]
+    p99: Annotated[float, Doc("99th percentile over the cycles [s].")]
+    max: Annotated[float, Doc("Largest [s].")]
+
+
+class RealtimeStats(TypedDict):
+    """The paced loop's timing (``predik run --realtime``)."""
+
+    deadline_misses: Annotated[
+        int, Doc("Cycles whose command was written more than one period after it began.")
+    ]
+    latency_s: Annotated[Latency, Doc("Delay from a period's start to its command [s].")]
+
+
+class _RealtimeMetrics(TypedDict, total=False):
+    """The key of runs paced on the wall clock (see :class:`RunMetrics`)."""
+
+    realtime: Annotated[
+        RealtimeStats, Doc("Deadline misses and latency of the paced loop (--realtime only).")
+    ]
 
 
 class _OrientationMetrics(TypedDict, total=False):
@@ -176,12 +234,65 @@ class _OrientationMetrics(TypedDict, total=False):
     ]
 
 
-class RunMetrics(_RequiredMetrics, _OrientationMetrics):
+class _StreamingMetrics(TypedDict, total=False):
+    """The keys of runs on streamed targets (see :class:`RunMetrics`)."""
+
+    target_error_max: Annotated[
+        float,
+        Doc(
+            "Largest end-effector position error against the raw latest target of the stream "
+            "(streaming tasks only; task_error_* is against the generated reference) [m]."
+        ),
+    ]
+    target_error_rms: Annotated[
+        float, Doc("RMS of the position error against the raw latest target [m].")
+    ]
+
+
+class PlantMetrics(TypedDict, total=False):
+    """The keys of the plant that executed the commands (see :class:`RunMetrics`).
+
+    ``plant`` is in every run's metrics; the other two only in runs on a physics plant
+    (``--plant mujoco``, :func:`plant_metrics`).
+    """
+
+    plant: Annotated[
+        str,
+        Doc(
+            "The plant that executed the commands: 'integrator' (exact) or 'mujoco' "
+            "(physics, under a joint-level controller)."
+        ),
+    ]
+    torque_peak_ratio: Annotated[
+        float,
+        Doc("Peak |τ| over τ_max, the largest over the joints [-] (1: at an effort limit)."),
+    ]
+    command_tracking_error_max: Annotated[
+        float,
+        Doc(
+            "Largest |q_measured − q_command| at the end of a period, over periods and "
+            "joints [rad or m]."
+        ),
+    ]
+
+
+class _OptionalMetrics(
+    _OrientationMetrics, _RealtimeMetrics, _StreamingMetrics, PlantMetrics, total=False
+):
+    """The keys only some runs have."""
+
+
+class RunMetrics(_RequiredMetrics, _OptionalMetrics):
     """The metrics of one run (docs/design.md, "Metrics"), as written by ``predik run --json``.
 
     A plain dict at run time: ``metrics["peak"]["acceleration"]``. Every key is present but
     ``orientation_error_max`` and ``orientation_error_rms``, which only tasks with orientation
-    rows have. Field meanings and units are in the annotations and in :data:`METRICS_SCHEMA`.
+    rows have, ``realtime``, which only runs paced on the wall clock have,
+    ``target_error_max`` and ``target_error_rms``, which only streaming tasks have, and
+    ``violation["jerk"]``, present when a jerk bound is, and ``torque_peak_ratio`` and
+    ``command_tracking_error_max``, which only runs on a physics plant have (``plant`` is
+    always computed, optional in the schema for files written before it). Field meanings and
+    units are in the annotations and in :data:`METRICS_SCHEMA`.
     """
 
 
@@ -209,11 +320,17 @@ def bound_violations(profiles: dict[int, FloatArray], bounds: JointBounds) -> Vi
         values = profiles[d]
         excess = np.maximum(values - hi, lo - values)
         result[name] = float(max(0.0, np.nanmax(excess))) if values.size else 0.0
-    return Violation(
+    violation = Violation(
         position=result["position"],
         velocity=result["velocity"],
         acceleration=result["acceleration"],
     )
+    lo, hi = bounds.of(3)
+    if np.isfinite(lo).any() or np.isfinite(hi).any():
+        jerk = profiles[3]
+        excess = np.maximum(jerk - hi, lo - jerk)
+        violation["jerk"] = float(max(0.0, np.nanmax(excess))) if jerk.size else 0.0
+    return violation
 
 
 HELD_RANGE = 1e-12
@@ -245,6 +362,27 @@ def saturated_cycles(log: RunLog, bounds: JointBounds, tolerance: float = 1e-9) 
     return int(np.count_nonzero(at_bound.any(axis=1)))
 
 
+def plant_metrics(
+    torque_peak: FloatArray, effort_limit: FloatArray, tracking_error: FloatArray
+) -> PlantMetrics:
+    """The metrics of a run executed by a physics plant.
+
+    Args:
+        torque_peak: Peak |τ| of each joint over the run [N·m or N], ``(n,)``.
+        effort_limit: τ_max of each joint (inf: none), ``(n,)``.
+        tracking_error: |q_measured − q_command| at the end of each period, ``(periods, n)``.
+    """
+    limit = np.asarray(effort_limit, dtype=float)
+    ratio = np.asarray(torque_peak, dtype=float) / limit
+    ratio = ratio[np.isfinite(limit)]
+    error = np.asarray(tracking_error, dtype=float)
+    return PlantMetrics(
+        plant="mujoco",
+        torque_peak_ratio=float(ratio.max()) if ratio.size else 0.0,
+        command_tracking_error_max=float(np.abs(error).max()) if error.size else 0.0,
+    )
+
+
 def _stats(values: FloatArray) -> TimingStats:
     if values.size == 0:
         nan = float("nan")
@@ -267,6 +405,8 @@ def compute_metrics(
     qp_size: dict[str, int] | None = None,
     interrupted: bool = False,
     range_reference: FloatArray | None = None,
+    assumed_bounds: Sequence[AssumedBound] = (),
+    plant: PlantMetrics | None = None,
 ) -> RunMetrics:
     """The metrics of docs/design.md, "Metrics" (plus a few diagnostics) of a run, JSON-ready.
 
@@ -283,15 +423,18 @@ def compute_metrics(
         qp_size: ``Controller.qp_size()``; ``None``: no QP (all 0).
         interrupted: Whether the run was stopped early.
         range_reference: q̄ of ``range_usage`` [rad], ``(n,)``; None: the mid-range.
+        assumed_bounds: The bounds of ``bounds`` that were assumed (a scenario's
+            ``assumed_bounds``), copied into the metrics.
+        plant: The physics plant's metrics (:func:`plant_metrics`); None: the integrator's.
     """
     profiles = joint_profiles(log)
     position_error, orientation_error = task.error_norms(log.positions, log.task_time)
     levels = np.asarray(log.level)
     size = qp_size or {}
     q_bar = bounds.mid_range if range_reference is None else np.asarray(range_reference)
-    orientation: _OrientationMetrics = {}
+    optional: _OptionalMetrics = {}
     if task.orientation_rows:
-        orientation = {
+        optional = {
             "orientation_error_max": float(orientation_error.max()),
             "orientation_error_rms": _rms(orientation_error),
         }
@@ -325,11 +468,27 @@ def compute_metrics(
             "min": float(log.time_scaling.min()) if log.time_scaling.size else 1.0,
             "final_delay_s": float(log.time[-1] - log.task_time[-1]),
         },
-        **orientation,
+        **optional,
+        **target_error_metrics(log, task),
         "interrupted": interrupted,
         "saturated_cycles": saturated_cycles(log, bounds),
+        "assumed_bounds": [AssumedBound(**entry) for entry in assumed_bounds],
+        **(plant or PlantMetrics(plant="integrator")),
     }
+
     return metrics
+
+
+def target_error_metrics(log: RunLog, task: Task) -> _StreamingMetrics:
+    """``target_error_max`` and ``target_error_rms`` of a streaming task; {} for other tasks.
+
+    The error is the end effector's position against the raw latest target at each sample's
+    task time (:meth:`~predik.tasks.task.Task.target_error_norms`).
+    """
+    errors = task.target_error_norms(log.positions, log.task_time)
+    if errors is None:
+        return {}
+    return {"target_error_max": float(np.max(errors)), "target_error_rms": _rms(errors)}
 
 
 _SQUARE_SAFE = 1e150  # |x| below which x² cannot overflow, even summed over 10⁸ samples
@@ -378,6 +537,8 @@ def _schema_of(tp: Any, metadata: tuple[Any, ...] = ()) -> dict[str, Any]:
             schema["properties"] = {name: dict(value) for name in keys.names}
             schema["required"] = list(keys.names)
             schema["additionalProperties"] = False
+    elif get_origin(tp) is list:
+        schema = {"type": "array", "items": _schema_of(get_args(tp)[0])}
     elif tp in _JSON_TYPES:
         schema = {"type": _JSON_TYPES[tp]}
     else:
@@ -456,8 +617,27 @@ def _orientation(m: RunMetrics) -> str:
     return _g(m["orientation_error_max"]) if "orientation_error_max" in m else "–"
 
 
+def _any_physics(runs: list[RunMetrics]) -> bool:
+    return any("torque_peak_ratio" in m for m in runs)
+
+
+def _plant_cell(m: RunMetrics, key: str) -> str:
+    value = m.get(key)
+    return "–" if not isinstance(value, float) else _g(value)
+
+
 def _any_orientation(runs: list[RunMetrics]) -> bool:
     return any("orientation_error_max" in m for m in runs)
+
+
+def _target_error(m: RunMetrics) -> str:
+    if "target_error_rms" not in m:
+        return "–"
+    return f"{_g(m['target_error_rms'])} / {_g(m['target_error_max'])}"
+
+
+def _any_target(runs: list[RunMetrics]) -> bool:
+    return any("target_error_rms" in m for m in runs)
 
 
 @dataclass(frozen=True)
@@ -483,6 +663,7 @@ TABLE_COLUMNS: tuple[Column, ...] = (
     Column("task error max [m]", lambda m: _g(m["task_error_max"])),
     Column("task error rms [m]", lambda m: _g(m["task_error_rms"])),
     Column("orientation error max [rad]", _orientation, _any_orientation),
+    Column("target error rms / max [m]", _target_error, _any_target),
     Column("task done", _progress),
     Column("violation q [rad]", lambda m: _g(m["violation"]["position"])),
     Column("violation q̇ [rad/s]", lambda m: _g(m["violation"]["velocity"])),
@@ -495,6 +676,12 @@ TABLE_COLUMNS: tuple[Column, ...] = (
     Column("saturated cycles", lambda m: str(m["saturated_cycles"])),
     Column("fallback cycles by level", _levels, breaks=", "),
     Column("cycle median / p99 [µs]", _cycle_time),
+    Column("peak |τ| / τ_max", lambda m: _plant_cell(m, "torque_peak_ratio"), _any_physics),
+    Column(
+        "command tracking max [rad]",
+        lambda m: _plant_cell(m, "command_tracking_error_max"),
+        _any_physics,
+    ),
 )
 """The columns of the metrics table, in order (the CLI's table and ``metrics.md``)."""
 

@@ -4,6 +4,13 @@ from .orientation import FixedOrientation, OrientationReference, SlerpOrientatio
 from .paths import Circle, Line, Path, Waypoints
 from .pose import PoseTask
 from .reference import CartesianReference
+from .streaming import (
+    MotionLimits,
+    StreamingPoseTask,
+    StreamingPositionTask,
+    StreamingReference,
+    TargetStream,
+)
 from .task import PositionTask, Task, check_initial_error, parse_axes
 from .timing import Quintic, TimingLaw, Trapezoidal
 
@@ -12,12 +19,17 @@ __all__ = [
     "Circle",
     "FixedOrientation",
     "Line",
+    "MotionLimits",
     "OrientationReference",
     "Path",
     "PoseTask",
     "PositionTask",
     "Quintic",
     "SlerpOrientation",
+    "StreamingPoseTask",
+    "StreamingPositionTask",
+    "StreamingReference",
+    "TargetStream",
     "Task",
     "TimingLaw",
     "Trapezoidal",

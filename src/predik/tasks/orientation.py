@@ -99,6 +99,29 @@ def so3_log_one(R: FloatArray) -> FloatArray:
     return np.array((scale * vx, scale * vy, scale * vz))
 
 
+def rpy_matrix(rpy: ArrayLike) -> FloatArray:
+    r"""The rotation of roll-pitch-yaw angles [rad]: :math:`R = R_z(y) R_y(p) R_x(r)`.
+
+    The URDF's and Pinocchio's convention (``pinocchio.rpy.rpyToMatrix``).
+
+    Args:
+        rpy: ``(roll, pitch, yaw)`` [rad], shape ``(3,)``.
+    """
+    roll, pitch, yaw = as_float_array("rpy", rpy, (3,))
+    cr, sr, cp, sp, cy, sy = (
+        np.cos(roll),
+        np.sin(roll),
+        np.cos(pitch),
+        np.sin(pitch),
+        np.cos(yaw),
+        np.sin(yaw),
+    )
+    Rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    Ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    Rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    return Rz @ Ry @ Rx
+
+
 def as_rotation(name: str, value: ArrayLike, tolerance: float = 1e-6) -> FloatArray:
     """Check a rotation matrix (orthonormal, det +1 within ``tolerance``) and return a copy.
 

@@ -88,6 +88,8 @@ class PoseTask(Task):
         duration: The longer of the two references' durations [s].
     """
 
+    _position_types: tuple[type, ...] = (CartesianReference,)  # a subclass's references
+
     def __init__(
         self,
         robot: PoseRobot,
@@ -101,9 +103,10 @@ class PoseTask(Task):
                 "robot must give frame poses and 6-row Jacobians (frame_pose, frame_jacobian, "
                 f"frame_bias_acceleration), got {type(robot).__name__}"
             )
-        if not isinstance(position, CartesianReference):
+        if not isinstance(position, self._position_types):
             raise InvalidInputError(
-                f"position must be a CartesianReference, got {type(position).__name__}"
+                f"position must be a {self._position_types[0].__name__}, got "
+                f"{type(position).__name__}"
             )
         if position.dim != 3:
             raise InvalidInputError(

@@ -112,6 +112,21 @@ class Task(ABC):
         """
         raise NotImplementedError(f"{type(self).__name__} has no reference evaluations")
 
+    def observe(self, t: float) -> None:  # noqa: B027 - optional hook
+        """The controller's task clock reached t [s] (called at the start of every cycle).
+
+        The default does nothing; a streaming task takes the targets of its recorded stream
+        stamped up to t (:mod:`predik.tasks.streaming`).
+        """
+
+    def target_error_norms(self, q: FloatArray, t: ArrayLike) -> FloatArray | None:
+        """Position error [m] against the raw targets of a stream, per sample; None: no stream.
+
+        The metrics' ``target_error_*`` (:mod:`predik.tasks.streaming`); the default, None,
+        leaves them out.
+        """
+        return None
+
     def check_workspace(self) -> None:  # noqa: B027 - optional hook
         """Raise :class:`~predik.exceptions.WorkspaceError` if the reference leaves reach.
 
@@ -172,10 +187,13 @@ class PositionTask(Task):
         axes: Selected axes, e.g. ``"xz"``; default all.
     """
 
+    _reference_types: tuple[type, ...] = (CartesianReference,)  # a subclass's references
+
     def __init__(self, robot: Robot, reference: CartesianReference, axes: str | None = None):
-        if not isinstance(reference, CartesianReference):
+        if not isinstance(reference, self._reference_types):
             raise InvalidInputError(
-                f"reference must be a CartesianReference, got {type(reference).__name__}"
+                f"reference must be a {self._reference_types[0].__name__}, got "
+                f"{type(reference).__name__}"
             )
         if reference.dim != robot.position_dim:
             raise InvalidInputError(

@@ -1,0 +1,231 @@
+r"""A scene: robot bodies, obstacles, the pairs to check, their distances and gradients.
+
+For every pair the scene asks coal for the signed distance d (negative when the shapes
+overlap), the witness points p₁ on the robot body and p₂ on the other object, and the normal
+n from p₁ to p₂; the gradient follows from the bodies' point Jacobians
+(:mod:`predik.collision.bodies`): :math:`\nabla d = -J_{p_1}^T n` against an obstacle and
+:math:`\nabla d = (J_{p_2} - J_{p_1})^T n` between two robot bodies. A broad phase keeps the
+checks cheap: a bounding-sphere test (coal's local bounding box radius about its centre) skips
+pairs farther apart than the distance that matters (:attr:`CollisionScene.reach`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from ..exceptions import InvalidInputError
+from ..validation import FloatArray
+from .bodies import CollisionBodies
+from .shapes import Obstacle
+
+
+class Pair(NamedTuple):
+    """A checked pair: robot body ``body`` and ``obstacle``, or robot body ``other``."""
+
+    body: int
+    obstacle: int | None
+    other: int | None
+
+    def label(self, bodies: CollisionBodies, obstacles: Sequence[Obstacle]) -> str:
+        """E.g. ``link 2 – sphere 1``."""
+        if self.obstacle is not None:
+            return f"{bodies.names[self.body]} – {obstacles[self.obstacle].name}"
+        assert self.other is not None
+        return f"{bodies.names[self.body]} – {bodies.names[self.other]}"
+
+
+class Distances(NamedTuple):
+    """Signed distances of the scene's pairs at one configuration and time.
+
+    Attributes:
+        distance: d per pair [m] (negative: overlap; ``inf`` where the broad phase skipped
+            the pair), ``(P,)``.
+        gradient: ∇d per pair, ``(P, n)`` (zero where skipped).
+    """
+
+    distance: FloatArray
+    gradient: FloatArray
+
+
+@dataclass
+class CollisionScene:
+    r"""The robot's bodies, the obstacles and which pairs of them are checked.
+
+    Args:
+        bodies: The robot's collision bodies.
+        obstacles: Fixed or moving obstacles.
+        self_collision: Check the bodies' ``self_pairs`` too.
+        reach: Pairs farther apart than this [m] (by a bounding-sphere test) are not computed;
+            their distance reads ``inf``. It must exceed the margin by what the arm can move
+            over a horizon; ``inf`` computes every pair.
+    """
+
+    bodies: CollisionBodies
+    obstacles: Sequence[Obstacle]
+    self_collision: bool = True
+    reach: float = 0.5
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.bodies, CollisionBodies):
+            raise InvalidInputError(
+                f"bodies must be CollisionBodies, got {type(self.bodies).__name__}"
+            )
+        self.obstacles = tuple(self.obstacles)
+        for index, obstacle in enumerate(self.obstacles):
+            if not isinstance(obstacle, Obstacle):
+                raise InvalidInputError(
+                    f"obstacle {index + 1} must be an Obstacle, got {type(obstacle).__name__}"
+                )
+            if not obstacle.name:
+                kind = type(obstacle).__name__.lower()
+                object.__setattr__(obstacle, "name", f"{kind} {index + 1}")
+        if not (float(self.reach) > 0.0):
+            raise InvalidInputError(f"reach must be positive [m], got {self.reach!r}")
+        n_bodies = len(self.bodies.names)
+        pairs = [Pair(b, o, None) for b in range(n_bodies) for o in range(len(self.obstacles))]
+        if self.self_collision:
+            pairs += [Pair(i, None, j) for i, j in self.bodies.self_pairs]
+        self.pairs: tuple[Pair, ...] = tuple(pairs)
+        self._body_shapes = self.bodies.geometries()
+        self._obstacle_shapes = [obstacle.geometry() for obstacle in self.obstacles]
+        for shape in (*self._body_shapes, *self._obstacle_shapes):
+            shape.computeLocalAABB()
+        body_spheres = [_local_sphere(shape) for shape in self._body_shapes]
+        obstacle_spheres = [_local_sphere(shape) for shape in self._obstacle_shapes]
+        self._body_centres = np.array([c for c, _ in body_spheres]).reshape(-1, 3)
+        self._body_radii = np.array([r for _, r in body_spheres])
+        # A dummy entry at the end keeps the index arrays valid for self pairs (masked out).
+        self._obstacle_centres = np.array([c for c, _ in obstacle_spheres] + [np.zeros(3)])
+        self._obstacle_radii = np.array([r for _, r in obstacle_spheres] + [0.0])
+        self._first = np.array([pair.body for pair in self.pairs], dtype=int)
+        self._is_self = np.array([pair.other is not None for pair in self.pairs], dtype=bool)
+        self._second_body = np.array([pair.other or 0 for pair in self.pairs], dtype=int)
+        self._second_obstacle = np.array(
+            [-1 if pair.obstacle is None else pair.obstacle for pair in self.pairs], dtype=int
+        )
+        import coal
+
+        self._coal = coal
+        self._request = coal.DistanceRequest()
+        self._result = coal.DistanceResult()
+
+    @property
+    def n_pairs(self) -> int:
+        """P, the number of checked pairs."""
+        return len(self.pairs)
+
+    def labels(self) -> list[str]:
+        """One label per pair."""
+        return [pair.label(self.bodies, self.obstacles) for pair in self.pairs]
+
+    def distances(
+        self, q: FloatArray, t: float | FloatArray = 0.0, gradients: bool = True
+    ) -> Distances:
+        """Signed distances (and gradients) of every pair at configurations q and times t.
+
+        Args:
+            q: One configuration ``(n,)`` or several ``(m, n)``.
+            t: The time of each [s] (a scalar: the same for all).
+            gradients: Compute ∇d too (else zeros).
+
+        Returns:
+            Distances of shape ``(P,)`` (one configuration) or ``(m, P)``, gradients with a
+            trailing ``n``.
+        """
+        coal = self._coal
+        configurations = np.atleast_2d(np.asarray(q, dtype=float))
+        m, n = configurations.shape[0], self.bodies.n_joints
+        times = np.broadcast_to(np.asarray(t, dtype=float), (m,))
+        body_rotations, body_positions = self.bodies.placements(configurations)  # (m, B, …)
+        placed = [
+            [obstacle.placement(float(time)) for obstacle in self.obstacles] for time in times
+        ]
+        obstacle_rotations = np.array([[R for R, _ in row] for row in placed]).reshape(m, -1, 3, 3)
+        obstacle_positions = np.array([[x for _, x in row] for row in placed]).reshape(m, -1, 3)
+        # Broad phase, vectorised: bounding spheres about each shape's local box centre.
+        body_centres = _centres(body_rotations, body_positions, self._body_centres)
+        obstacle_centres = np.concatenate(  # and the dummy entry of the self pairs
+            (
+                _centres(obstacle_rotations, obstacle_positions, self._obstacle_centres[:-1]),
+                np.zeros((m, 1, 3)),
+            ),
+            axis=1,
+        )
+        second_centres = np.where(
+            self._is_self[:, None],
+            body_centres[:, self._second_body],
+            obstacle_centres[:, self._second_obstacle],
+        )  # (m, P, 3)
+        second_radii = np.where(
+            self._is_self,
+            self._body_radii[self._second_body],
+            self._obstacle_radii[self._second_obstacle],
+        )
+        with np.errstate(invalid="ignore"):  # an unbounded shape: inf − inf
+            gap = (
+                np.linalg.norm(body_centres[:, self._first] - second_centres, axis=-1)
+                - self._body_radii[self._first]
+                - second_radii
+            )
+        distance = np.full((m, self.n_pairs), np.inf)
+        gradient = np.zeros((m, self.n_pairs, n))
+        for j, index in zip(*np.nonzero(~(gap > self.reach)), strict=True):  # NaN: unbounded
+            pair = self.pairs[index]
+            first_pose = coal.Transform3s(
+                body_rotations[j, pair.body], body_positions[j, pair.body]
+            )
+            if pair.other is not None:
+                second = self._body_shapes[pair.other]
+                second_pose = coal.Transform3s(
+                    body_rotations[j, pair.other], body_positions[j, pair.other]
+                )
+            else:
+                assert pair.obstacle is not None
+                second = self._obstacle_shapes[pair.obstacle]
+                second_pose = coal.Transform3s(
+                    obstacle_rotations[j, pair.obstacle], obstacle_positions[j, pair.obstacle]
+                )
+            self._result.clear()
+            distance[j, index] = coal.distance(
+                self._body_shapes[pair.body],
+                first_pose,
+                second,
+                second_pose,
+                self._request,
+                self._result,
+            )
+            if not gradients:
+                continue
+            normal = np.asarray(self._result.normal, dtype=float)
+            p1 = np.asarray(self._result.getNearestPoint1(), dtype=float)
+            row = -normal @ self.bodies.point_jacobian(configurations[j], pair.body, p1)
+            if pair.other is not None:
+                p2 = np.asarray(self._result.getNearestPoint2(), dtype=float)
+                row += normal @ self.bodies.point_jacobian(configurations[j], pair.other, p2)
+            gradient[j, index] = row
+        if np.ndim(q) == 1:
+            return Distances(distance[0], gradient[0])
+        return Distances(distance, gradient)
+
+
+def _centres(rotations: FloatArray, positions: FloatArray, local: FloatArray) -> FloatArray:
+    """World centres of the shapes' local bounding boxes, ``(m, B, 3)``."""
+    return np.einsum("mbij,bj->mbi", rotations, local) + positions
+
+
+def _local_sphere(shape: Any) -> tuple[FloatArray, float]:
+    """Centre (in the shape's frame) and radius of a sphere around a shape (inf: unbounded)."""
+    centre = np.asarray(shape.aabb_center, dtype=float)
+    radius = float(shape.aabb_radius)
+    return (
+        (centre, radius)
+        if np.isfinite(centre).all() and np.isfinite(radius)
+        else (
+            np.zeros(3),
+            np.inf,
+        )
+    )
