@@ -94,7 +94,9 @@ def compare(
         path = out / COMPARISON_PAGE
         outputs.append((COMPARISON_PAGE, lambda: write_comparison_page(path, spec, logs)))
     elif not page:
-        console.print(f"{COMPARISON_PAGE} not written: {VIEWER_EXTRA}", highlight=False)
+        console.print(
+            f"{COMPARISON_PAGE} not written: {VIEWER_EXTRA}", highlight=False, markup=False
+        )
     OutputWriter().write_all(outputs, interrupted=comparison.interrupted)
     if comparison.failed and not comparison.runs:
         raise click.ClickException("no controller could run (the errors above)")

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import click
+from rich.markup import escape
 
 from ..exceptions import PredikError
 from .common import console
@@ -143,10 +144,12 @@ class OutputWriter:
             written = action()
         except (OSError, PredikError, ValueError) as error:
             self.failures.append(f"{what}: {error}")
-            console.print(f"[red]could not write the {what}:[/red] {error}", soft_wrap=True)
+            console.print(
+                f"[red]could not write the {what}:[/red] {escape(str(error))}", soft_wrap=True
+            )
             return
         for path in [written] if isinstance(written, Path) else written:
-            console.print(f"{what} written to {path}", soft_wrap=True)
+            console.print(f"{what} written to {escape(str(path))}", soft_wrap=True)
 
     def exit(self, interrupted: bool) -> None:
         """Leave with 130 if the run was interrupted, 1 if an output failed, else return."""
