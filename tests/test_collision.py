@@ -209,3 +209,33 @@ def test_the_arm_keeps_clear_of_a_disc_in_the_way_of_its_elbow(order: int) -> No
     ignoring, _ = obstacle_scenario(rows=False)
     free = simulate(ignoring.make_controller("predictive", order), ignoring.initial_state(order))
     assert scene.distances(free.log.positions, 0.0, gradients=False).distance.min() < 0.0
+
+
+@pytest.mark.slow
+def test_a_ball_moving_across_the_arm_is_kept_clear_at_its_time() -> None:
+    """A disc sweeping from the left into link 2's way and up along it (waypoints in time):
+    the rows read it where it is at t + b_i, so the arm keeps the margin at every sample
+    against the disc's position at that sample (measured 0.0200 m; −0.10 m without the rows)."""
+    from predik.collision import Waypoints
+
+    scenario = get_builtin("paper-planar4")
+    path = Waypoints([0.0, 1.0, 2.0, 3.0], [[-2.6, 0.2], [-2.2, 0.2], [-1.4, 0.3], [-1.4, 1.5]])
+    scene = CollisionScene(
+        PlanarLinks(scenario.robot, LINK_RADIUS), [Sphere([-2.6, 0.2], 0.1, motion=path)]
+    )
+    grid = TimeGrid.table1(1e-3, tail="viable")
+
+    def clearance(rows: bool) -> float:
+        config = replace(scenario.predictive, grid=grid)
+        if rows:
+            config = replace(config, constraints=(DistanceRows(scene, 0.02, 2),))
+        run = replace(scenario, predictive=config)
+        log = simulate(run.make_controller("predictive", 2), run.initial_state(2)).log
+        times = log.time[: len(log.positions)]
+        return min(
+            scene.distances(q, t, gradients=False).distance.min()
+            for q, t in zip(log.positions[::2], times[::2], strict=True)
+        )
+
+    assert clearance(rows=True) >= 0.02 - 1e-6
+    assert clearance(rows=False) < 0.0
