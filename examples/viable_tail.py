@@ -131,7 +131,7 @@ def robot_cases() -> Iterator[tuple[str, Scenario, tuple[int, ...]]]:
     """(case, scenario, orders) of d: the URDF built-ins (their default tail replaced)."""
     panda = predik.get_builtin("panda-circle")
     table1 = predik.TimeGrid.table1(1e-3)
-    four_steps = predik.TimeGrid.growing(1e-3, n_control=4, factor=8.0)
+    four_steps = predik.TimeGrid.four_step(1e-3)
     # Joint 4 comes within 0.083 rad of its lower limit on the circle: raised by 0.12 rad, the
     # limit is in the way and the joint must rest on it while the others draw the circle.
     lower = panda.bounds.position_min.copy()

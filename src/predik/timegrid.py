@@ -180,6 +180,16 @@ class TimeGrid:
         return cls(T, ends, taus, tail)
 
     @classmethod
+    def four_step(cls, sample_time: float = 1e-3, tail: Tail = "zero") -> TimeGrid:
+        """:meth:`growing` with 4 steps growing 8-fold: steps ending at T, 8T, 64T, 512T.
+
+        The URDF robots' default (scenario files, ``panda-circle``): on a 7-joint arm the cycle
+        is about half Table 1's and every fallback level fits a 1 ms period
+        (docs/performance.md, "Fallback cycles").
+        """
+        return cls.growing(sample_time, n_control=4, factor=8.0, tail=tail)
+
+    @classmethod
     def doubling(cls, sample_time: float = 1e-3, tail: Tail = "zero") -> TimeGrid:
         """:meth:`growing` with 10 steps ending at T, 2T, 4T, …, 512T (same QP size as Table 1)."""
         return cls.growing(sample_time, 10, 2.0, tail)

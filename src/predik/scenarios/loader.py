@@ -680,24 +680,16 @@ _GRID_FORMS: dict[str, tuple[str, ...]] = {
 _GRID_LISTS = {"step_starts", "control_ends", "prediction_times"}  # the keys holding times [s]
 
 
-FOUR_STEP_CONTROL, FOUR_STEP_FACTOR = 4, 8.0
-"""The default grid of URDF robots (``grid = "four-step"``): 4 input steps growing 8-fold over
-Table 1's prediction instants, the ``panda-circle`` built-in's. On a 7-joint arm its cycle is
-about half Table 1's, and every fallback level fits a 1 ms period (docs/performance.md,
-"Fallback cycles"); Table 1's does not."""
-
-
 def _build_grid(value: Any, sample_time: float, tail: Any, urdf: bool = False) -> TimeGrid:
     if value == "four-step" or (value is None and urdf):
-        return TimeGrid.growing(sample_time, FOUR_STEP_CONTROL, FOUR_STEP_FACTOR, tail)
+        return TimeGrid.four_step(sample_time, tail)  # URDF robots' default
     if value is None or value == "table1":
         return TimeGrid.table1(sample_time, tail)
     if value == "doubling":
         return TimeGrid.doubling(sample_time, tail)
     if not isinstance(value, dict):
         raise ScenarioError(
-            f"[controller] grid must be 'table1', 'four-step', 'doubling' or a table, got "
-            f"{value!r}"
+            f"[controller] grid must be 'table1', 'four-step', 'doubling' or a table, got {value!r}"
         )
     where = "[controller.grid]"
     form = next((key for key in _GRID_FORMS if key in value), None)

@@ -82,12 +82,7 @@ def panda_circle() -> Scenario:
     task = PoseTask(robot, reference, FixedOrientation(R0))
     task.check_workspace()
     check_initial_error(task, q0, 1e-9)
-    tuning = Tuning(
-        sample_time=1e-3,
-        input_weight=5e-3,
-        range_weight=posture_weights(robot, robot.bounds),
-        range_reference=q0,
-    )
+    tuning = urdf_tuning(robot, q0)
     return Scenario(
         name="panda-circle",
         description="Franka Panda, circle r = 0.15 m in a vertical plane, orientation fixed, 4 s",
@@ -97,7 +92,7 @@ def panda_circle() -> Scenario:
         q0=q0,
         tuning=tuning,
         predictive=PredictiveConfig.from_tuning(
-            tuning, order=2, grid=TimeGrid.growing(1e-3, n_control=4, factor=8.0, tail="viable")
+            tuning, order=2, grid=TimeGrid.four_step(1e-3, tail="viable")
         ),
         velocity_rate_limit=True,
         assumed_bounds=assumed_bounds(robot, robot.bounds),
@@ -122,12 +117,7 @@ def ur5_line() -> Scenario:
     line = Line(p0, p0 + np.asarray(UR5_LINE_DISPLACEMENT))
     task = PositionTask(robot, CartesianReference(line, Trapezoidal(UR5_LINE_DURATION, 0.5)))
     task.check_workspace()
-    tuning = Tuning(
-        sample_time=1e-3,
-        input_weight=5e-3,
-        range_weight=posture_weights(robot, robot.bounds),
-        range_reference=q0,
-    )
+    tuning = urdf_tuning(robot, q0)
     return Scenario(
         name="ur5-line",
         description="UR5, straight line of 0.36 m in 3 s, position only (3 redundant joints)",
@@ -334,4 +324,17 @@ def make_pink(scenario: Scenario, order: int | None) -> Controller:
         posture=posture,
         start_tolerance=tuning.start_tolerance,
         acceleration_limit=scenario.velocity_rate_limit,
+    )
+
+
+def urdf_tuning(robot: PinocchioRobot, q0: FloatArray) -> Tuning:
+    """The URDF built-ins' tuning: 1 kHz, λ = 5·10⁻³ (Table 1), q̄ = q0 with range weights.
+
+    See docs/design.md, "The posture".
+    """
+    return Tuning(
+        sample_time=1e-3,
+        input_weight=5e-3,
+        range_weight=posture_weights(robot, robot.bounds),
+        range_reference=q0,
     )

@@ -15,7 +15,6 @@ from __future__ import annotations
 import numpy as np
 
 from ..controllers.predictive import PredictiveConfig
-from ..controllers.tuning import Tuning
 from ..exceptions import ScenarioError
 from ..limits.bounds import JointBounds
 from ..robots.pinocchio import PinocchioRobot
@@ -30,8 +29,7 @@ from ..tasks.streaming import (
 from ..tasks.task import check_initial_error
 from ..timegrid import TimeGrid
 from ..validation import FloatArray, as_float_array
-from .posture import posture_weights
-from .robots import robot_home
+from .robots import robot_home, urdf_tuning
 from .scenario import Scenario, assumed_bounds
 
 TELEOP_DURATION = 10.0  # [s]
@@ -181,13 +179,8 @@ def panda_teleop(tail: str = "viable") -> Scenario:
     task = StreamingPoseTask(robot, reference)
     task.check_workspace()
     check_initial_error(task, q0, 1e-9)
-    tuning = Tuning(
-        sample_time=1e-3,
-        input_weight=5e-3,
-        range_weight=posture_weights(robot, robot.bounds),
-        range_reference=q0,
-    )
-    grid = TimeGrid.growing(1e-3, n_control=4, factor=8.0, tail=tail)  # type: ignore[arg-type]
+    tuning = urdf_tuning(robot, q0)
+    grid = TimeGrid.four_step(1e-3, tail=tail)  # type: ignore[arg-type]
     return Scenario(
         name="panda-teleop",
         description="Franka Panda at k = 3, 90 Hz teleoperation stream with jumps, pose, 10 s",

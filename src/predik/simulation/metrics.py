@@ -93,12 +93,17 @@ class Peak(TypedDict):
     jerk: Annotated[float, Doc("Peak |q⃛| [rad/s³].")]
 
 
-class TimingStats(TypedDict):
-    """Statistics of a per-cycle time (NaN when no cycle was run)."""
+class Latency(TypedDict):
+    """How long after its period began each command was written [s]."""
 
     median: Annotated[float, Doc("Median over the cycles [s].")]
     p99: Annotated[float, Doc("99th percentile over the cycles [s].")]
     max: Annotated[float, Doc("Largest [s].")]
+
+
+class TimingStats(Latency):
+    """Statistics of a per-cycle time (NaN when no cycle was run)."""
+
     first: Annotated[float, Doc("First cycle [s] (set-up included).")]
 
 
@@ -196,14 +201,6 @@ class _RequiredMetrics(TypedDict):
             "(empty: every bound came from the URDF, a datasheet or the scenario)."
         ),
     ]
-
-
-class Latency(TypedDict):
-    """How long after its period began each command was written [s]."""
-
-    median: Annotated[float, Doc("Median over the cycles [s].")]
-    p99: Annotated[float, Doc("99th percentile over the cycles [s].")]
-    max: Annotated[float, Doc("Largest [s].")]
 
 
 class RealtimeStats(TypedDict):
@@ -383,15 +380,21 @@ def plant_metrics(
     )
 
 
-def _stats(values: FloatArray) -> TimingStats:
+def latency_stats(values: FloatArray) -> Latency:
+    """Median, 99th percentile and largest of per-cycle times [s] (NaN when there are none)."""
     if values.size == 0:
         nan = float("nan")
-        return TimingStats(median=nan, p99=nan, max=nan, first=nan)
-    return TimingStats(
+        return Latency(median=nan, p99=nan, max=nan)
+    return Latency(
         median=float(np.median(values)),
         p99=float(np.percentile(values, 99)),
         max=float(values.max()),
-        first=float(values[0]),
+    )
+
+
+def _stats(values: FloatArray) -> TimingStats:
+    return TimingStats(
+        **latency_stats(values), first=float(values[0]) if values.size else float("nan")
     )
 
 

@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike
 
 from ..exceptions import InvalidInputError
 from ..validation import FloatArray, as_float_array, as_order, as_positive_float
-from .metrics import Latency, RealtimeStats
+from .metrics import RealtimeStats, latency_stats
 from .plant import IntegratorPlant
 
 
@@ -176,14 +176,7 @@ class Pacer:
         """Deadline misses and latency over the first ``cycles`` cycles (default all)."""
         latency = self.latency[: len(self.latency) if cycles is None else cycles]
         latency = latency[np.isfinite(latency)]
-        if latency.size == 0:
-            nan = float("nan")
-            return RealtimeStats(deadline_misses=0, latency_s=Latency(median=nan, p99=nan, max=nan))
         return RealtimeStats(
             deadline_misses=int(np.count_nonzero(latency > self.sample_time)),
-            latency_s=Latency(
-                median=float(np.median(latency)),
-                p99=float(np.percentile(latency, 99)),
-                max=float(latency.max()),
-            ),
+            latency_s=latency_stats(latency),
         )
