@@ -64,6 +64,8 @@ nav:
   - Real time and robot bridges: realtime.md
   - Servo mode (streamed targets): servo.md
   - Physics plant (MuJoCo) and mink: mujoco.md
+  - Obstacles and self-collision: obstacles.md
+  - Studies on Dask (predik sweep): sweep.md
   - Performance: performance.md
   - Robustness: robustness.md
   - Derivations and notation: derivations.md
@@ -83,3 +85,4 @@ nav:
       - predik.timegrid: api/timegrid.md
       - predik.exceptions: api/exceptions.md
       - predik.plots: api/plots.md
+      - predik.sweep: api/sweep.md

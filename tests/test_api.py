@@ -186,7 +186,8 @@ def test_import_predik_does_not_import_pinocchio() -> None:
     )
     assert found["loaded"] == []
     assert found["listed"] == ["PinocchioRobot", "PinkController"]
-    expected = ["predictive", "local-qp", "pinv"] + (["pink", "mink"] if HAS_PINOCCHIO else [])
+    expected = ["predictive", "predictive-ignoring-obstacles", "local-qp", "pinv"]
+    expected += ["pink", "mink"] if HAS_PINOCCHIO else []
     assert found["kinds"] == expected
 
 
@@ -285,8 +286,9 @@ def test_without_pinocchio_the_core_works_and_the_extra_is_named() -> None:
         """
     )
     assert found["lazy_in_all"] == []
-    assert found["builtins"] == ["paper-planar4"]
-    assert found["kinds"] == ["predictive", "local-qp", "pinv"]
+    obstacles = ["planar4-crossing", "planar4-obstacle"] if find_spec("coal") else []
+    assert found["builtins"] == ["paper-planar4", *obstacles]  # coal, not Pinocchio
+    assert found["kinds"] == ["predictive", "predictive-ignoring-obstacles", "local-qp", "pinv"]
     messages = found["messages"]
     assert isinstance(messages, dict)
     for name in ("PinocchioRobot", "PinkController"):
@@ -329,7 +331,14 @@ def test_predik_entries_are_tables_and_registering_touches_only_the_users_own(
 ) -> None:
     from predik.scenarios import loader, scenario
 
-    assert list(scenario._CONTROLLERS) == ["predictive", "local-qp", "pinv", "pink", "mink"]
+    assert list(scenario._CONTROLLERS) == [
+        "predictive",
+        "predictive-ignoring-obstacles",
+        "local-qp",
+        "pinv",
+        "pink",
+        "mink",
+    ]
     assert list(scenario._PEERS) == ["pink", "mink"]
     assert list(loader._ROBOT_TYPES) == ["planar", "urdf"]
     assert list(loader._TASK_TYPES) == ["position", "pose"]

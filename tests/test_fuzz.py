@@ -250,7 +250,7 @@ WORDS = [
 # Keys of other sections and forms, and near-misses: a key valid elsewhere must be refused here.
 KEYS = sorted(
     {
-        *loader._SECTIONS,
+        *loader.SECTIONS,
         *loader._CONTROLLER_KEYS,
         *loader._TIMING_KEYS,
         # the [robot] and [task] keys of the URDF and pose types (their module needs Pinocchio)

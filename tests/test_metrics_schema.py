@@ -163,6 +163,10 @@ def test_schema_is_generated_from_the_records() -> None:
         "plant",
         "torque_peak_ratio",
         "command_tracking_error_max",
+        "clearance_min",
+        "clearance_margin",
+        "clearance_pair",
+        "clearance_time_s",
     }
     # The jerk's violation is there only where a jerk bound is.
     violation = properties["violation"]
@@ -247,7 +251,9 @@ def test_one_renderer_gives_the_cli_table_and_the_markdown() -> None:
     cells = render_metrics(metrics)
     plant = ("peak |τ|", "command tracking")  # physics plants only
     shown = [
-        c.label for c in TABLE_COLUMNS if not c.label.startswith(("orientation", "target", *plant))
+        c.label
+        for c in TABLE_COLUMNS
+        if not c.label.startswith(("orientation", "target", "clearance", *plant))
     ]
     assert list(cells.headers) == shown  # a position task, no stream: no orientation, no target
     assert len(cells.rows) == 2
@@ -316,5 +322,5 @@ def test_cli_run_prints_the_table_of_the_renderer(tmp_path: Path) -> None:
     result = CliRunner().invoke(main, ["run", str(scenario), "--duration", "0.05"])
     assert result.exit_code == 0, result.output
     for column in TABLE_COLUMNS:
-        if not column.label.startswith(("orientation", "target")):  # pose tasks, streams only
+        if not column.label.startswith(("orientation", "target", "clearance")):  # not here
             assert column.label.split(" ")[0] in result.output

@@ -13,7 +13,8 @@ pseudo-inverse (velocity level), and writes into a folder
 - ``fig1_arm.png``: the arm along the circle (the paper's Figure 1);
 - ``fig2_velocities_k1.png``, ``fig3_velocities_k2.png``, ``fig4_accelerations_k2.png``: the
   local QP (dashed magenta) against the predictive controller (solid blue), as Figures 2-4;
-- ``task_error.png``: the task error of every run over time.
+- ``task_error.png``: the task error of every run over time;
+- ``clearance.png`` (scenarios with obstacles): every run's smallest distance over time.
 
 ``predik compare`` is a thin layer over this module.
 """
@@ -26,6 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypedDict
 
+from .collision.avoidance import CollisionAvoidance
 from .exceptions import InvalidInputError, PredikError
 from .scenarios.loader import load_scenario
 from .scenarios.scenario import Scenario, assumed_bounds_note, peer_baselines
@@ -43,6 +45,8 @@ DEFAULT_RUNS: tuple[RunSpec, ...] = (
     ("local-qp", 2),
     ("pinv", 1),
 )
+IGNORING_OBSTACLES = "predictive-ignoring-obstacles"
+"""The predictive controller without its distance rows: added to a comparison with obstacles."""
 FIGURES: tuple[str, ...] = (
     "fig1_arm.png",
     "fig2_velocities_k1.png",
@@ -177,6 +181,20 @@ class Comparison:
         return [run.result.metrics for run in self.runs]
 
 
+def default_runs(scenario: Scenario) -> tuple[RunSpec, ...]:
+    """The runs of ``predik compare`` on a scenario.
+
+    The scenario's ``comparison_runs``, else :data:`DEFAULT_RUNS` and the peer baselines that
+    apply (pink and mink on URDF robots, when installed); on a scenario with obstacles,
+    :data:`IGNORING_OBSTACLES` at each order of the predictive controller too.
+    """
+    runs = scenario.comparison_runs or DEFAULT_RUNS + peer_baselines(scenario)
+    if scenario.collision is None:
+        return runs
+    ignoring = tuple((IGNORING_OBSTACLES, k) for kind, k in runs if kind == "predictive")
+    return runs + ignoring
+
+
 def run_comparison(
     scenario: Scenario | str,
     runs: Sequence[RunSpec] | None = None,
@@ -190,10 +208,8 @@ def run_comparison(
 
     Args:
         scenario: A :class:`Scenario`, a built-in name or the path of a TOML file.
-        runs: ``(controller kind, order)`` pairs; default the scenario's
-            ``comparison_runs``, else :data:`DEFAULT_RUNS` plus the peer baselines that apply
-            to the scenario (pink on URDF robots, when installed).
-        duration: Simulated time [s]; default the task's duration.
+        runs: ``(controller kind, order)`` pairs; default :func:`default_runs`.
+        duration: Simulated time [s]; default the scenario's (:attr:`Scenario.run_duration`).
         progress: Called as ``progress(label, done, total)`` during each run.
         record_prediction: Log each predictive cycle's predicted positions (for the viewer's
             ghost path, :func:`~predik.simulation.simulate`).
@@ -211,7 +227,7 @@ def run_comparison(
     """
     spec = load_scenario(scenario) if isinstance(scenario, str | Path) else scenario
     if runs is None:
-        runs = spec.comparison_runs or DEFAULT_RUNS + peer_baselines(spec)
+        runs = default_runs(spec)
     if not runs:
         raise InvalidInputError("runs must name at least one (controller, order) pair, got none")
     comparison = Comparison(spec, [])
@@ -231,13 +247,14 @@ def run_comparison(
             result = simulate(
                 controller,
                 xi0,
-                duration,
+                spec.run_duration if duration is None else duration,
                 robot=robot,
                 scenario=spec.name,
                 progress=callback,
                 range_reference=spec.range_reference,
                 assumed_bounds=spec.assumed_bounds,
                 record_prediction=record_prediction,
+                collision=spec.collision,
             )
         except KeyboardInterrupt:  # while building a controller, before its first cycle
             comparison.not_run = list(runs[index:])
@@ -412,6 +429,10 @@ def comparison_files(comparison: Comparison) -> list[ComparisonFile]:
             ),
         )
     )
+    avoidance = spec.collision
+    if avoidance is not None:
+        title = f"{spec.name}: clearance of every run (smallest distance of any pair){mark}"
+        files.append(("clearance.png", _figure(lambda: _clearances(runs, avoidance, title))))
     return files
 
 
@@ -449,6 +470,12 @@ def _task_errors(runs: list[tuple[str, str, Any]], spec: Scenario, title: str) -
     return task_error_comparison_figure(runs, spec.task, title=title)[0]
 
 
+def _clearances(runs: list[tuple[str, str, Any]], avoidance: CollisionAvoidance, title: str) -> Any:
+    from .plots.comparison import clearance_comparison_figure
+
+    return clearance_comparison_figure(runs, avoidance, title=title)[0]
+
+
 def write_comparison(comparison: Comparison, out: str | Path) -> list[Path]:
     """Write ``metrics.json``, ``metrics.md`` and the figures into ``out`` (created).
 
@@ -480,9 +507,8 @@ def compare(
     Args:
         scenario: A :class:`Scenario`, a built-in name or the path of a TOML file.
         out: Output folder (created).
-        runs: ``(controller kind, order)`` pairs; default :data:`DEFAULT_RUNS` plus the peer
-            baselines that apply to the scenario (pink on URDF robots, when installed).
-        duration: Simulated time [s]; default the task's duration.
+        runs: ``(controller kind, order)`` pairs; default :func:`default_runs`.
+        duration: Simulated time [s]; default the scenario's (:attr:`Scenario.run_duration`).
         progress: Called as ``progress(label, done, total)`` during each run.
 
     Raises:

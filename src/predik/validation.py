@@ -175,6 +175,15 @@ def as_table(name: str, value: Any) -> dict[str, Any]:
     return value
 
 
+def check_keys(table: Any, allowed: Sequence[str], where: str) -> None:
+    """Raise :class:`ScenarioError` naming the first key of ``table`` not in ``allowed``."""
+    for key in table:
+        if key not in allowed:
+            raise ScenarioError(
+                f"unknown key {key!r} in {where}; allowed keys: {', '.join(allowed)}"
+            )
+
+
 @contextmanager
 def located(where: str) -> Iterator[None]:
     """Put ``where`` (e.g. ``"[task]"``) before the message of an input error raised inside.

@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from ..exceptions import InvalidInputError
+from ..exceptions import InvalidInputError, ScenarioError
 from . import cycle as bench_cycle
 from . import ladder as bench_ladder
 from . import scaling as bench_scaling
@@ -33,6 +33,8 @@ cycles a QP is kept for the solver comparison, cycles per scaling case, the full
 
 PLANAR = "paper-planar4"
 PANDA = "panda-circle"
+OBSTACLE_SCENARIOS = ("planar4-obstacle", "panda-obstacle")
+"""The built-ins whose cycle is timed with and without its distance rows."""
 
 
 def machine() -> dict[str, Any]:
@@ -116,6 +118,43 @@ def ladder_cases(repeats: int, echo: Callable[[str], Any]) -> list[dict[str, Any
             )
             rows.append(row)
     return rows
+
+
+def obstacle_cases(
+    repeats: int,
+    report: Callable[[bench_cycle.CycleRun], dict[str, Any]],
+    echo: Callable[[str], Any],
+) -> list[dict[str, Any]]:
+    """The predictive cycle with distance rows against the same controller without them.
+
+    On each of :data:`OBSTACLE_SCENARIOS` (k = 2) the two alternate, so that both see the same
+    load; the ratio of their medians and p99 is the price of the rows. Without the ``[robots]``
+    extra the Panda's case is skipped with a message.
+    """
+    cases: list[dict[str, Any]] = []
+    for scenario in OBSTACLE_SCENARIOS:
+        try:
+            with_rows, without = [], []
+            for _ in range(repeats):
+                with_rows.append(bench_cycle.run_cycle(2, 0, scenario))
+                without.append(
+                    bench_cycle.run_cycle(2, 0, scenario, "predictive-ignoring-obstacles")
+                )
+        except (ImportError, InvalidInputError, ScenarioError) as error:  # no [robots] extra
+            echo(f"{scenario}: skipped ({error!r})")
+            continue
+        avoiding, ignoring = report(quietest(with_rows)), report(quietest(without))
+        ratio = {
+            key: avoiding["cycle_time_s"][key] / ignoring["cycle_time_s"][key]
+            for key in ("median", "p99")
+        }
+        avoiding["ratio_to_ignoring_obstacles"] = ratio
+        cases += [avoiding, ignoring]
+        echo(
+            f"{scenario} k = 2: with distance rows / without, whole cycle = "
+            f"{ratio['median']:.2f} (medians), {ratio['p99']:.2f} (p99)"
+        )
+    return cases
 
 
 def solver_case(run: bench_cycle.CycleRun) -> dict[str, Any]:
@@ -237,6 +276,7 @@ def run(
         case["ratio_to_pink_median"] = ratio
         cases.append(pink)
         echo(f"{PANDA}: predictive whole cycle / pink single step (medians) = {ratio:.2f}")
+    cases += obstacle_cases(settings["repeats"], report, echo)
     fallback_levels = ladder_cases(settings["repeats"], echo)
     echo(
         "\nthe same hard QPs (every kept cycle that DAQP solved 'optimal'; soft-tail cycles "

@@ -10,16 +10,16 @@ from rich.markup import escape
 from rich.progress import BarColumn, Progress, TaskID, TextColumn, TimeElapsedColumn
 
 from ..comparison import (
-    DEFAULT_RUNS,
     FIGURES,
     Comparison,
     RunSpec,
     comparison_files,
+    default_runs,
     paper_claims,
     run_comparison,
 )
 from ..exceptions import PredikError
-from ..scenarios.scenario import Scenario, peer_baselines
+from ..scenarios.scenario import Scenario
 from .common import (
     ProgressLines,
     console,
@@ -72,7 +72,7 @@ def compare(
         out_dir,
         writes=("metrics.json", "metrics.md", *FIGURES, *([COMPARISON_PAGE] if page else [])),
     )
-    runs = spec.comparison_runs or DEFAULT_RUNS + peer_baselines(spec)
+    runs = default_runs(spec)
     spec.plant = chosen_plant(
         spec.plant, plant, position_noise, velocity_noise, command_delay, noise_seed
     )

@@ -12,6 +12,7 @@ from .compare import compare
 from .entry import EXIT_INTERRUPTED
 from .robot import robot
 from .run import run, scenarios
+from .sweep import sweep
 from .view import view
 
 
@@ -48,3 +49,4 @@ main.add_command(compare)
 main.add_command(bench)
 main.add_command(robot)
 main.add_command(view)
+main.add_command(sweep)

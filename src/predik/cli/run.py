@@ -126,7 +126,8 @@ def run(
         controller = spec.make_controller(kind, order)
         k = controller.order
         robot = make_plant(options, spec.robot, spec.initial_state(k), k, controller.sample_time)
-        cycles = round((duration or spec.task.duration) / controller.sample_time)
+        duration = spec.run_duration if duration is None else duration
+        cycles = round(duration / controller.sample_time)
         with progress_bar(f"{spec.name} · {kind} k={k}", cycles) as update:
             result = simulate(
                 controller,
@@ -139,6 +140,7 @@ def run(
                 assumed_bounds=spec.assumed_bounds,
                 realtime=realtime,
                 robot=robot,
+                collision=spec.collision,
             )
     except PredikError as error:
         raise click.ClickException(str(error)) from error

@@ -11,11 +11,14 @@ from __future__ import annotations
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
+import numpy.typing as npt
 from numpy.typing import ArrayLike
 
 from ..exceptions import InvalidInputError
 from ..robots.planar import PlanarArm
 from ..validation import FloatArray
+
+IntArray = npt.NDArray[np.int_]
 
 
 @runtime_checkable
@@ -47,6 +50,16 @@ class CollisionBodies(Protocol):
         """∂p/∂q of a point rigidly attached to ``body``, at ``point`` [m] when at q, ``(3, n)``."""
         ...
 
+    def point_jacobians(self, q: FloatArray, bodies: IntArray, points: FloatArray) -> FloatArray:
+        """:meth:`point_jacobian` batched, ``(m, P, 3, n)``.
+
+        Args:
+            q: Configurations ``(m, n)``.
+            bodies: Body indices ``(m, P)``, or ``(P,)``: the same for every configuration.
+            points: World points [m] ``(m, P, 3)``, each attached to its body.
+        """
+        ...
+
 
 class PlanarLinks:
     """The links of a planar arm as capsules (in the plane z = 0), joint to joint.
@@ -65,6 +78,8 @@ class PlanarLinks:
         if not (np.isfinite(radii).all() and (radii > 0.0).all()):
             raise InvalidInputError(f"link radii must be positive [m], got {radius!r}")
         self.robot, self.radii, self.n_joints = robot, radii, n
+        self._joints_at: tuple[tuple[int, ...], bytes] = ((), b"")
+        self._joints_cache: FloatArray = np.zeros((0, 3))
         self.names = tuple(f"link {i + 1}" for i in range(n))
         self.self_pairs = (
             tuple((i, j) for i in range(n) for j in range(i + 2, n)) if self_collision else ()
@@ -83,9 +98,32 @@ class PlanarLinks:
         ]
 
     def _joints(self, q: FloatArray) -> FloatArray:
-        """Base, joints and end effector in 3-D (z = 0), ``(..., n + 1, 3)``."""
-        planar = self.robot.joint_positions(np.asarray(q, dtype=float))
-        return np.concatenate((planar, np.zeros((*planar.shape[:-1], 1))), axis=-1)
+        """Base, joints and end effector in 3-D (z = 0), ``(..., n + 1, 3)``.
+
+        The last configurations' result is kept for the next call at the same q (a scene
+        asks for the axes and then for the point Jacobians); callers must not write to it.
+        """
+        configurations = np.asarray(q, dtype=float)
+        key = (configurations.shape, configurations.tobytes())
+        if key == self._joints_at:
+            return self._joints_cache
+        if configurations.shape[-1:] != (self.n_joints,):
+            raise InvalidInputError(
+                f"q must have {self.n_joints} entries in its last axis, got shape "
+                f"{configurations.shape}"
+            )
+        phi = np.add.accumulate(configurations, axis=-1)  # the links' absolute angles
+        lengths = self.robot.link_lengths
+        joints = np.zeros((*configurations.shape[:-1], self.n_joints + 1, 3))
+        joints[..., 1:, 0] = np.add.accumulate(lengths * np.cos(phi), axis=-1)
+        joints[..., 1:, 1] = np.add.accumulate(lengths * np.sin(phi), axis=-1)
+        self._joints_at, self._joints_cache = key, joints
+        return joints
+
+    def axes(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Each link's capsule axis, joint l to joint l + 1 (the fast path's shortcut)."""
+        joints = self._joints(q)
+        return joints[..., :-1, :], joints[..., 1:, :]
 
     def placements(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Each capsule's axis (z) along its link, x out of the plane, centred at the midpoint."""
@@ -99,6 +137,11 @@ class PlanarLinks:
         rotations[..., 0, 2], rotations[..., 1, 2] = c, s
         return rotations, 0.5 * (joints[..., 1:, :] + joints[..., :-1, :])
 
+    def lever_bounds(self) -> FloatArray:
+        """|∂p/∂q_l| ≤ the length of links l … n plus the largest radius, for every body point."""
+        lengths = np.asarray(self.robot.link_lengths, dtype=float)
+        return np.cumsum(lengths[::-1])[::-1] + float(self.radii.max())
+
     def point_jacobian(self, q: FloatArray, body: int, point: FloatArray) -> FloatArray:
         """Joint l ≤ body turns the point about z at its origin o_l: ẑ × (p − o_l)."""
         origins = self._joints(q)[: body + 1]  # (body + 1, 3)
@@ -107,3 +150,26 @@ class PlanarLinks:
         jacobian[0, : body + 1] = -lever[:, 1]
         jacobian[1, : body + 1] = lever[:, 0]
         return jacobian
+
+    def point_jacobians(self, q: FloatArray, bodies: IntArray, points: FloatArray) -> FloatArray:
+        """Batched :meth:`point_jacobian`: column l ≤ body is ẑ × (p − o_l), ``(m, P, 3, n)``."""
+        origins = self._joints(q)[:, None, :-1]  # (m, 1, n, 3): joint l at o_l
+        lever = np.asarray(points, dtype=float)[:, :, None, :] - origins  # (m, P, n, 3)
+        moved = np.arange(self.n_joints) <= np.asarray(bodies)[..., None]  # (m or 1, P, n)
+        jacobian = np.empty((*lever.shape[:2], 3, self.n_joints))
+        np.multiply(lever[..., 1], moved, out=jacobian[:, :, 0])
+        np.negative(jacobian[:, :, 0], out=jacobian[:, :, 0])
+        np.multiply(lever[..., 0], moved, out=jacobian[:, :, 1])
+        jacobian[:, :, 2] = 0.0
+        return jacobian
+
+    def normal_jacobians(
+        self, q: FloatArray, bodies: IntArray, points: FloatArray, normals: FloatArray
+    ) -> FloatArray:
+        """``nᵀ J_p`` ``(m, P, n)``: column l ≤ body is n̄ · (p − o_l), n̄ = (n_y, −n_x)."""
+        origins = self._joints(q)[:, :-1, :2]  # (m, n, 2)
+        normals = np.asarray(normals, dtype=float)
+        turned = normals[..., 1::-1] * np.array([1.0, -1.0])  # (m, P, 2): (n_y, −n_x)
+        at_point = (turned[..., None, :] @ np.asarray(points)[..., :2, None])[..., 0]  # (m, P, 1)
+        product = at_point - turned @ origins.transpose(0, 2, 1)
+        return product * (np.arange(self.n_joints) <= np.asarray(bodies)[..., None])

@@ -7,20 +7,34 @@ n from p₁ to p₂; the gradient follows from the bodies' point Jacobians
 :math:`\nabla d = (J_{p_2} - J_{p_1})^T n` between two robot bodies. A broad phase keeps the
 checks cheap: a bounding-sphere test (coal's local bounding box radius about its centre) skips
 pairs farther apart than the distance that matters (:attr:`CollisionScene.reach`).
+
+**The fast path** (``fast=True``, the default): when every robot body is a capsule or a sphere
+(:class:`~predik.collision.bodies.PlanarLinks`, :class:`~predik.collision.urdf.UrdfBodies`
+with ``shapes="capsules"``), the pairs with sphere, capsule and half-space obstacles and the
+self pairs are computed in closed form for all configurations at once
+(:mod:`predik.collision.primitives`), with the bodies' batched point Jacobians
+(``point_jacobians``); only box obstacles still go to coal, pair by pair. Its broad phase is
+exact: a pair whose distance exceeds ``reach`` reads ``inf`` (gradient zero). Other bodies
+(meshes) take the coal path for every pair, which stays the reference.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from importlib.util import find_spec
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from ..exceptions import InvalidInputError
 from ..validation import FloatArray
+from . import primitives
 from .bodies import CollisionBodies
-from .shapes import Obstacle
+from .shapes import HalfSpace, Obstacle
+
+COAL_MISSING = 'obstacles need coal, the [collision] extra: pip install "predik[collision]"'
+"""The message of a scene built without coal."""
 
 
 class Pair(NamedTuple):
@@ -59,17 +73,22 @@ class CollisionScene:
         bodies: The robot's collision bodies.
         obstacles: Fixed or moving obstacles.
         self_collision: Check the bodies' ``self_pairs`` too.
-        reach: Pairs farther apart than this [m] (by a bounding-sphere test) are not computed;
-            their distance reads ``inf``. It must exceed the margin by what the arm can move
-            over a horizon; ``inf`` computes every pair.
+        reach: Pairs farther apart than this [m] (by a bounding-sphere test; on the fast path
+            by their distance) are not computed; their distance reads ``inf``. It must exceed
+            the margin by what the arm can move over a horizon; ``inf`` computes every pair.
+        fast: Use the closed-form path where every body is a capsule or a sphere (see the
+            module); False: coal for every pair.
     """
 
     bodies: CollisionBodies
     obstacles: Sequence[Obstacle]
     self_collision: bool = True
     reach: float = 0.5
+    fast: bool = True
 
     def __post_init__(self) -> None:
+        if find_spec("coal") is None:
+            raise InvalidInputError(COAL_MISSING)
         if not isinstance(self.bodies, CollisionBodies):
             raise InvalidInputError(
                 f"bodies must be CollisionBodies, got {type(self.bodies).__name__}"
@@ -112,6 +131,22 @@ class CollisionScene:
         self._coal = coal
         self._request = coal.DistanceRequest()
         self._result = coal.DistanceResult()
+        segments = primitives.segments_of(self._body_shapes) if self.fast else None
+        self._fast_pairs = (
+            None
+            if segments is None
+            else primitives.FastPairs(
+                self.bodies,
+                segments,
+                self.obstacles,
+                self.bodies.self_pairs if self.self_collision else (),
+            )
+        )
+
+    @property
+    def fast_path(self) -> bool:
+        """Whether :meth:`distances` takes the closed-form path (every body a capsule/sphere)."""
+        return self._fast_pairs is not None
 
     @property
     def n_pairs(self) -> int:
@@ -121,6 +156,42 @@ class CollisionScene:
     def labels(self) -> list[str]:
         """One label per pair."""
         return [pair.label(self.bodies, self.obstacles) for pair in self.pairs]
+
+    def separations(self, q: FloatArray, t: FloatArray) -> FloatArray:
+        """A lower bound of every pair's distance at each configuration, ``(m,)`` [m].
+
+        On the fast path the smallest distance itself (every pair, without gradients);
+        otherwise the gap of the pairs' bounding spheres (a half-space: the body's sphere's
+        height above it), which is what the broad phase compares with :attr:`reach`.
+        ``inf`` where there is no pair.
+        """
+        if self._fast_pairs is not None and not self._fast_pairs.has_coal_pairs:
+            configurations = np.atleast_2d(np.asarray(q, dtype=float))
+            times = np.broadcast_to(np.asarray(t, dtype=float), (configurations.shape[0],))
+            exact = self._fast(configurations, times, gradients=False, reach=np.inf)[0]
+            return np.min(exact, axis=1, initial=np.inf)
+        configurations = np.atleast_2d(np.asarray(q, dtype=float))
+        m = configurations.shape[0]
+        times = np.broadcast_to(np.asarray(t, dtype=float), (m,))
+        rotations, positions = self.bodies.placements(configurations)
+        centres = _centres(rotations, positions, self._body_centres)  # (m, B, 3)
+        radii = self._body_radii
+        gaps = [np.full((m, 1), np.inf)]
+        for o, obstacle in enumerate(self.obstacles):
+            placed = [obstacle.placement(float(time)) for time in times]
+            if isinstance(obstacle, HalfSpace):
+                # The plane passes through its point moved by the frame's translation x.
+                offset = np.array([obstacle.normal @ (obstacle.point + x) for _, x in placed])
+                gaps.append(centres @ obstacle.normal - offset[:, None] - radii)
+                continue
+            where = np.array([R @ self._obstacle_centres[o] + x for R, x in placed])  # (m, 3)
+            apart = np.linalg.norm(centres - where[:, None], axis=-1)
+            gaps.append(apart - radii - self._obstacle_radii[o])
+        if self.self_collision and self.bodies.self_pairs:
+            first, second = np.array(self.bodies.self_pairs).T
+            apart = np.linalg.norm(centres[:, first] - centres[:, second], axis=-1)
+            gaps.append(apart - radii[first] - radii[second])
+        return np.min(np.concatenate(gaps, axis=1), axis=1)
 
     def distances(
         self, q: FloatArray, t: float | FloatArray = 0.0, gradients: bool = True
@@ -136,11 +207,52 @@ class CollisionScene:
             Distances of shape ``(P,)`` (one configuration) or ``(m, P)``, gradients with a
             trailing ``n``.
         """
+        configurations = np.asarray(q, dtype=float)
+        if configurations.ndim == 1:
+            configurations = configurations[None]
+        m = configurations.shape[0]
+        times = np.asarray(t, dtype=float)
+        if times.shape != (m,):
+            times = np.broadcast_to(times, (m,))
+        if self._fast_pairs is not None:
+            distance, gradient = self._fast(configurations, times, gradients)
+        else:
+            distance, gradient = self._coal_distances(
+                configurations, times, gradients, np.ones(self.n_pairs, dtype=bool)
+            )
+        if np.ndim(q) == 1:
+            return Distances(distance[0], gradient[0])
+        return Distances(distance, gradient)
+
+    def _fast(
+        self,
+        configurations: FloatArray,
+        times: FloatArray,
+        gradients: bool,
+        reach: float | None = None,
+    ) -> tuple[FloatArray, FloatArray]:
+        """The closed-form pairs batched, the box pairs by coal (reach: default the scene's)."""
+        assert self._fast_pairs is not None
+        distance, gradient = self._fast_pairs.distances(
+            configurations, times, gradients, float(self.reach if reach is None else reach)
+        )
+        boxes = self._fast_pairs.coal_pairs
+        if self._fast_pairs.has_coal_pairs:
+            by_coal = self._coal_distances(configurations, times, gradients, boxes)
+            distance[:, boxes], gradient[:, boxes] = by_coal[0][:, boxes], by_coal[1][:, boxes]
+        return distance, gradient
+
+    def _coal_distances(
+        self,
+        configurations: FloatArray,
+        times: FloatArray,
+        gradients: bool,
+        candidates: FloatArray,
+    ) -> tuple[FloatArray, FloatArray]:
+        """coal, pair by pair, for the ``candidates`` ``(P,)`` the bounding spheres keep."""
         coal = self._coal
-        configurations = np.atleast_2d(np.asarray(q, dtype=float))
         m, n = configurations.shape[0], self.bodies.n_joints
-        times = np.broadcast_to(np.asarray(t, dtype=float), (m,))
-        body_rotations, body_positions = self.bodies.placements(configurations)  # (m, B, …)
+        body_rotations, body_positions = self.bodies.placements(configurations)
         placed = [
             [obstacle.placement(float(time)) for obstacle in self.obstacles] for time in times
         ]
@@ -173,7 +285,8 @@ class CollisionScene:
             )
         distance = np.full((m, self.n_pairs), np.inf)
         gradient = np.zeros((m, self.n_pairs, n))
-        for j, index in zip(*np.nonzero(~(gap > self.reach)), strict=True):  # NaN: unbounded
+        checked = ~(gap > self.reach) & candidates  # NaN (unbounded): checked
+        for j, index in zip(*np.nonzero(checked), strict=True):
             pair = self.pairs[index]
             first_pose = coal.Transform3s(
                 body_rotations[j, pair.body], body_positions[j, pair.body]
@@ -207,9 +320,7 @@ class CollisionScene:
                 p2 = np.asarray(self._result.getNearestPoint2(), dtype=float)
                 row += normal @ self.bodies.point_jacobian(configurations[j], pair.other, p2)
             gradient[j, index] = row
-        if np.ndim(q) == 1:
-            return Distances(distance[0], gradient[0])
-        return Distances(distance, gradient)
+        return distance, gradient
 
 
 def _centres(rotations: FloatArray, positions: FloatArray, local: FloatArray) -> FloatArray:

@@ -65,6 +65,12 @@ class Waypoints:
         object.__setattr__(self, "times", readonly(times))
         object.__setattr__(self, "positions", readonly(points))
 
+    @property
+    def speed_bound(self) -> float:
+        """The largest speed of the reference point along the waypoints [m/s]."""
+        steps = np.linalg.norm(np.diff(self.positions, axis=0), axis=1)
+        return float(np.max(steps / np.diff(self.times)))
+
     def at(self, t: float) -> FloatArray:
         """The reference point at time t [m], ``(3,)``."""
         return np.array([np.interp(t, self.times, self.positions[:, i]) for i in range(3)])
@@ -94,6 +100,11 @@ class Obstacle(ABC):
     @abstractmethod
     def _reference(self) -> FloatArray:
         """The point that ``motion`` moves."""
+
+    @property
+    def speed_bound(self) -> float:
+        """The largest speed of any of its points [m/s] (it translates): 0 when fixed."""
+        return 0.0 if self.motion is None else self.motion.speed_bound
 
     def placement(self, t: float = 0.0) -> tuple[FloatArray, FloatArray]:
         """Rotation ``(3, 3)`` and position ``(3,)`` of the obstacle's frame at time t."""

@@ -57,6 +57,66 @@ The joint bounds become one-step bounds on u (Flacco et al. 2012):
   still stop before its upper limit) and symmetrically :math:`V_{lo}`; the acceleration bounds
   as the box.
 
+**Obstacles** (``LocalQPConfig(collision=...)``, a scenario's
+:class:`~predik.collision.avoidance.CollisionAvoidance`): the one-step distance constraint of
+differential IK (Drake's DiffIK, mink's ``CollisionAvoidanceLimit``), predik's distance rows
+(:mod:`predik.cycle.distance`) one sample ahead instead of over the horizon. At each cycle the
+scene's pairs are evaluated at the measured q and at the time t + T where the next sample
+lands (moving obstacles), and the ``distance_rows`` nearest pairs get, with the same margin and
+the same linearisation :math:`d(q(t+T)) \approx d(q) + \nabla d(q)^T (q(t+T) - q)`,
+
+- k = 1: :math:`d + T\,\nabla d^T u \ge d_{margin}`, i.e.
+  :math:`\nabla d^T u \ge (d_{margin} - d)/T`;
+- k = 2: :math:`d + \nabla d^T (T\dot q + \tfrac{T^2}{2} u) \ge d_{margin}`, i.e.
+  :math:`\nabla d^T u \ge 2(d_{margin} - d - T\,\nabla d^T\dot q)/T^2`, and the braking row
+  below (at k = 1 too with ``rate_limit``, where u is the velocity of the next sample and the
+  row reads :math:`\nabla d^T u \ge -\sqrt{2 a_n (d - d_{margin})^+}`, as the joints' braking
+  speeds :math:`V_{lo}, V_{hi}` bound u there; without the reachability clamp of the joints'
+  rows: an unreachable braking row makes the cycle a :attr:`Level.SOFT_STATE` one).
+
+*Why this form.* The velocity damper of Faverjon and Tournassoud / Kanoun et al.,
+:math:`\dot d \ge -\xi (d - d_s)/(d_i - d_s)`, is what mink implements as
+:math:`\nabla d^T \dot q \ge -\gamma (d - d_{margin})/T` (its default γ = 0.85); at k = 1 the
+position form above is that damper with γ = 1 and no influence distance, the one that lets a
+pair close its whole gap to the margin in one sample and no more. It has no gain of its own to
+tune, so the comparison with the predictive controller's rows changes only what differs: one
+sample ahead instead of the horizon.
+
+*Braking* (k = 2, and k = 1 with ``rate_limit``). One sample ahead, the position row lets a
+pair arrive at the margin at any speed, and the acceleration box may then not stop it in the
+next sample (the issue's "a one-step velocity damper knows nothing of the acceleration it will
+take to stop"). As for the joint limits (the braking velocity :math:`V_{hi}` above), the
+distance's rate at the next sample is held to the speed from which the pair can still stop
+before the margin:
+
+.. math::
+
+    \nabla d^T (\dot q + T u) \ge -\sqrt{2\,a_n\,(d - d_{margin})^+},
+
+where d plays the role of the distance to the limit and :math:`a_n` that of
+:math:`|\ddot Q_{min}|`: the rate :math:`\ddot d = \nabla d^T \ddot q` at which the pair can be
+slowed. The task equality is hard, so the pair is slowed by a motion of the task's null space:
+along :math:`v = N\nabla d`, :math:`N = I - J^+ J` (the direction of the null space that
+changes d fastest), scaled to the acceleration box, :math:`\ddot q = \alpha v` with
+:math:`\alpha = \min_i \{\ddot Q_{max,i}/v_i : v_i > 0;\ \ddot Q_{min,i}/v_i : v_i < 0\}`,
+
+.. math::  a_n = \alpha\,\nabla d^T N \nabla d = \alpha \|v\|^2
+
+(:func:`null_space_deceleration`). The first choice that comes to mind, the largest
+:math:`\nabla d^T\ddot q` of the box, :math:`\sum_i |\partial_i d|\,\ddot Q_{max,i}`, counts
+every joint's whole acceleration, most of which would move the end effector off its path:
+on ``planar4-obstacle`` at k = 2 its row never binds (the run is that of the position rows
+alone, link 2 down to 1.68 cm from the disc, 3.2 mm inside the margin), where the
+null-space rate keeps it to 1.98 cm (measured; tests/test_local_collision.py). Like the
+joint-limit bound it still neglects what the task itself takes of the box, the change of ∇d
+along the way and the obstacles' own speed: a necessary condition for stopping, not a
+sufficient one. A pair the null space cannot move (:math:`v = 0`) has :math:`a_n = 0`: it
+may not approach at all, and the ladder relaxes the row if the task must push it closer.
+
+The distance rows are state-derived rows like the one-step bounds: soft at
+:attr:`Level.SOFT_STATE`. A pair beyond the scene's reach (distance ``inf``) leaves its rows
+unbounded (a row the solver ignores), so the QP keeps its size from cycle to cycle.
+
 Fallback (as the predictive controller, never a crash): the shared ladder of
 :mod:`predik.cycle.ladder` without task scaling. If the hard QP is infeasible the
 state-derived rows (position, velocity, braking) become soft and the box on u stays hard
@@ -87,6 +147,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..collision.avoidance import CollisionAvoidance
+from ..collision.scene import Distances
 from ..costs.terms import weight_matrix
 from ..cycle.ladder import CycleSolution, FallbackLadder, fallback_ladder
 from ..exceptions import InvalidInputError, PredikError
@@ -127,6 +189,12 @@ class LocalQPConfig:
         start_tolerance: Largest accepted task error at the initial state.
         workspace: Write each cycle's QP in place (:class:`LocalQPWorkspace`); False builds it
             with :meth:`LocalQPController.build` every cycle (same results, slower).
+        collision: Obstacles (and self-collision pairs) and the margin d_margin: the one-step
+            distance rows of the module docstring; None: no distance rows (a scenario's
+            ``collision``, passed by :func:`~predik.scenarios.baselines.make_local_qp`).
+        distance_rows: Pairs that get rows per cycle (the nearest ones; at most the scene's
+            pairs): None takes the avoidance's ``pairs_per_instant``. Each pair gets one row
+            at k = 1, two (position, braking) at k = 2 and at k = 1 with ``rate_limit``.
     """
 
     order: int = 1
@@ -143,6 +211,8 @@ class LocalQPConfig:
     task_penalty: float = 1e4
     start_tolerance: float = 1e-3
     workspace: bool = True
+    collision: CollisionAvoidance | None = None
+    distance_rows: int | None = None
 
     def __post_init__(self) -> None:
         if as_order(self.order) not in (1, 2):
@@ -159,6 +229,30 @@ class LocalQPConfig:
         for name in ("range_gain", "range_damping"):
             if getattr(self, name) is not None:
                 as_float_array(name, getattr(self, name))
+        if self.collision is not None and not isinstance(self.collision, CollisionAvoidance):
+            raise InvalidInputError(
+                f"collision must be a CollisionAvoidance or None, got "
+                f"{type(self.collision).__name__}"
+            )
+        if self.distance_rows is not None:
+            rows = self.distance_rows
+            if isinstance(rows, bool) or not isinstance(rows, int | np.integer) or rows < 1:
+                raise InvalidInputError(
+                    f"distance_rows must be a positive integer (pairs per cycle), got {rows!r}"
+                )
+            if self.collision is None:
+                raise InvalidInputError(
+                    f"distance_rows = {rows!r} needs obstacles: give collision (a scenario "
+                    f"with [[obstacles]]) or leave distance_rows unset"
+                )
+
+    @property
+    def distance_pairs(self) -> int:
+        """Pairs with distance rows per cycle: 0 without ``collision``."""
+        if self.collision is None:
+            return 0
+        rows = self.distance_rows or self.collision.pairs_per_instant
+        return min(int(rows), self.collision.scene.n_pairs)
 
     @property
     def tuning(self) -> Tuning:
@@ -263,6 +357,98 @@ def one_step_bounds(
     )
 
 
+def one_step_distance_rows(
+    distances: Distances,
+    state: FloatArray,
+    margin: float,
+    bounds: JointBounds,
+    jacobian: FloatArray,
+    order: int,
+    sample_time: float,
+    pairs: int,
+    braking: bool,
+) -> tuple[FloatArray, FloatArray]:
+    r"""Rows ``D u >= lower`` that keep the nearest pairs ``margin`` apart after one sample.
+
+    The rows of the module docstring ("Obstacles"): for each of the ``pairs`` nearest pairs, a
+    position row (k = 1: :math:`\nabla d^T u \ge (d_{margin} - d)/T`; k = 2:
+    :math:`\nabla d^T u \ge 2(d_{margin} - d - T\nabla d^T\dot q)/T^2`), and with ``braking``
+    a braking row, k = 2: :math:`\nabla d^T u \ge (-\sqrt{2 a_n (d - d_{margin})^+} -
+    \nabla d^T\dot q)/T`; k = 1 (u is the velocity of the next sample):
+    :math:`\nabla d^T u \ge -\sqrt{2 a_n (d - d_{margin})^+}`; :math:`a_n` of
+    :func:`null_space_deceleration`.
+
+    Args:
+        distances: The scene's pairs at the measured q and the time t + T.
+        state: ξ as ``(n, k)``.
+        margin: d_margin [m].
+        bounds: Joint bounds (the acceleration box gives :math:`a_n`).
+        jacobian: J(q) of the task, ``(m, n)``: the null space of :math:`a_n` (unused
+            without ``braking``).
+        order: k, 1 or 2.
+        sample_time: T [s].
+        pairs: Pairs that get rows (at most the scene's): the nearest, ties by pair index.
+        braking: Add the braking rows (the controller's choice: at k = 2, and at k = 1 with
+            the rate limit).
+
+    Returns:
+        ``(D, lower)``, ``(r, n)`` and ``(r,)`` with r = ``pairs``, or 2 ``pairs`` with
+        ``braking`` (the position rows, then the braking rows, pair by pair in the same order).
+        A pair beyond the scene's reach (distance ``inf``) has a zero row and ``lower = -inf``.
+        Units: those of u times m/rad.
+    """
+    T = sample_time
+    nearest = np.argsort(distances.distance, kind="stable")[:pairs]
+    d = distances.distance[nearest]
+    used = ~np.isposinf(d)  # a NaN stays, for the QP's validation to refuse
+    gradient = np.where(used[:, None], distances.gradient[nearest], 0.0)
+    d = np.where(used, d, margin)  # a placeholder for unused pairs (their rows are -inf)
+    if order == 1:
+        position = (margin - d) / T
+    else:
+        rate = gradient @ state[:, 1]  # ḋ = ∇dᵀ q̇
+        position = 2.0 * (margin - d - T * rate) / T**2
+    if not braking:
+        return gradient, np.where(used, position, -np.inf)
+    a_n = null_space_deceleration(gradient, jacobian, *bounds.of(2))
+    with np.errstate(invalid="ignore"):
+        stop = np.sqrt(2.0 * a_n * np.maximum(d - margin, 0.0))
+    stop = np.nan_to_num(stop, nan=np.inf, posinf=np.inf)  # ∞·0: stops in no distance
+    slowed = -stop if order == 1 else (-stop - rate) / T
+    return (
+        np.concatenate((gradient, gradient)),
+        np.where(np.concatenate((used, used)), np.concatenate((position, slowed)), -np.inf),
+    )
+
+
+def null_space_deceleration(
+    gradient: FloatArray, jacobian: FloatArray, a_lo: FloatArray, a_hi: FloatArray
+) -> FloatArray:
+    r""":math:`a_n`: how fast each pair's distance can be made to grow by the task's null space.
+
+    :math:`a_n = \alpha \|v\|^2` with :math:`v = (I - J^+J)\nabla d` and α the largest
+    step with :math:`\alpha v` inside the acceleration box (module docstring, "Braking"):
+    the :math:`\ddot d = \nabla d^T \ddot q` of the acceleration :math:`\alpha v`, which
+    leaves the task's acceleration unchanged (:math:`J\alpha v = 0`).
+
+    Args:
+        gradient: ∇d per pair, ``(p, n)``.
+        jacobian: J of the task, ``(m, n)``.
+        a_lo: The acceleration box's lower side [rad/s²], ``(n,)``, non-positive.
+        a_hi: Its upper side, ``(n,)``, non-negative.
+
+    Returns:
+        :math:`a_n` [m/s²] per pair, ``(p,)``: 0 where v = 0, ``inf`` where v moves only
+        joints with an unbounded acceleration.
+    """
+    n = jacobian.shape[1]
+    v = gradient @ (np.eye(n) - np.linalg.pinv(jacobian) @ jacobian)  # (N ∇d)ᵀ, N symmetric
+    with np.errstate(divide="ignore", invalid="ignore"):
+        steps = np.where(v > 0.0, a_hi / v, np.where(v < 0.0, a_lo / v, np.inf))
+        a_n = steps.min(axis=1) * np.einsum("pn,pn->p", v, v)
+    return np.nan_to_num(a_n, nan=0.0, posinf=np.inf)  # v = 0: ∞·0, no rate
+
+
 class LocalQPController(Controller):
     """The local QP (3) (k = 1) or (4) (k = 2), with the fallbacks of the module docstring.
 
@@ -298,6 +484,10 @@ class LocalQPController(Controller):
         self._rows = 1 if (k == 1 and not self.config.rate_limit) else 2
         self._G = np.tile(np.eye(n), (self._rows, 1))  # (r n, n)
         self._G.setflags(write=False)
+        # Distance rows (before the one-step rows): ``pairs`` per cycle, twice with braking.
+        self._pairs = self.config.distance_pairs
+        self._distance_braking = k == 2 or self.config.rate_limit
+        self._distance_rows = self._pairs * (2 if self._distance_braking else 1)
         solver = make_solver(self.config.solver, self.config.solver_settings)
         self._solver = solver.workspace()
         self.ladder = FallbackLadder(fallback_ladder(self.config.task_penalty), solver)
@@ -328,11 +518,14 @@ class LocalQPController(Controller):
         return u_0
 
     def qp_size(self) -> dict[str, int]:
-        """Variables n, equalities m, inequality rows r n (the box on u not included)."""
+        """Variables n, equalities m, inequality rows: distance rows and r n one-step rows.
+
+        The box on u is not included.
+        """
         return {
             "variables": self.n_joints,
             "equalities": self.task.dim,
-            "inequalities": self._rows * self.n_joints,
+            "inequalities": self._distance_rows + self._rows * self.n_joints,
         }
 
     def reset(self, xi0: ArrayLike, t0: float = 0.0) -> None:
@@ -367,14 +560,48 @@ class LocalQPController(Controller):
         )
         return J, reference
 
+    def distance_rows(self, state: FloatArray, t: float) -> tuple[FloatArray, FloatArray]:
+        """``(D, lower)`` of the cycle's distance rows ``D u >= lower`` at ξ ``(n, k)``, time t.
+
+        :func:`one_step_distance_rows` of the scene's pairs at the measured q and the time
+        t + T; empty ``(0, n)`` and ``(0,)`` without ``collision``.
+        """
+        avoidance, T = self.config.collision, self.sample_time
+        if avoidance is None:
+            return np.zeros((0, self.n_joints)), np.zeros(0)
+        found = avoidance.scene.distances(state[:, 0], t + T)
+        braking = self._distance_braking
+        jacobian = self.task.jacobian(state[:, 0]) if braking else np.zeros((0, self.n_joints))
+        return one_step_distance_rows(
+            found,
+            state,
+            avoidance.margin,
+            self.bounds,
+            jacobian,
+            self.order,
+            T,
+            self._pairs,
+            braking,
+        )
+
     def build(self, state: FloatArray, t: float) -> QuadraticProgram:
-        """The hard QP of the cycle at time t from the state ξ ``(n, k)``."""
+        """The hard QP of the cycle at time t from the state ξ ``(n, k)``.
+
+        Rows: the task equality, then the distance rows (with ``collision``), then the
+        one-step rows.
+        """
         J, reference = self.task_row(state, t)
         g = -2.0 * self.attraction(state)
         previous = self._previous if (self.order == 1 and self.config.rate_limit) else None
         lo, hi = one_step_bounds(state, self.bounds, self.order, self.sample_time, previous)
+        G, lower, upper = self._G, lo.ravel(), hi.ravel()
+        if self._pairs:
+            D, distance_lower = self.distance_rows(state, t)
+            G = np.vstack((D, G))
+            lower = np.concatenate((distance_lower, lower))
+            upper = np.concatenate((np.full(distance_lower.size, np.inf), upper))
         return QuadraticProgram.from_matrices(
-            self._H, g, J, reference, self._G, lo.ravel(), hi.ravel(), self._lb, self._ub
+            self._H, g, J, reference, G, lower, upper, self._lb, self._ub
         )
 
     def _solve(self, problem: QuadraticProgram, changed_rows: int | None = None) -> CycleSolution:
@@ -457,7 +684,7 @@ class LocalQPWorkspace:
       rows G = [I; I] and the box are constant and were checked once). Per cycle only
       :math:`g = 2K_p(q - \bar q)\ (+\,2K_d\dot q)`, the task row ``J u = r`` and the bounds of
       the one-step rows are written, and the warm solver is told that only the m task rows of
-      A changed (:attr:`changed_rows`).
+      A changed (:attr:`changed_rows`), and the distance rows after them with ``collision``.
     - **Reference tables.** At t = j T exactly (``simulate()`` passes ``t = j * T``), x_d(t) of
       the error comes from tables of the task's
       :meth:`~predik.tasks.task.Task.reference_evaluations` at the samples j T (filled by the
@@ -474,6 +701,8 @@ class LocalQPWorkspace:
       ``0·∞`` braking term is NaN and ``np.fmin`` reads it as no limit (``np.nan_to_num`` in
       the plain version).
     - The bias J̇q̇ is ``task.bias_acceleration(q, q̇)`` at the measured state, as in ``build()``.
+    - **The distance rows** (with ``collision``) of :func:`one_step_distance_rows`, the same
+      operations written into their rows of A and their lower sides (the upper sides stay ∞).
 
     The QP is then the one of ``build()`` to the last bit on the built-in scenarios (the
     fused kinematics of a task may round differently from its ``error`` and ``jacobian``, e.g.
@@ -489,7 +718,8 @@ class LocalQPWorkspace:
 
     Attributes:
         problem: The cycle's QP, rewritten by every :meth:`write`.
-        changed_rows: m: the rows of ``problem.A`` that change from cycle to cycle.
+        changed_rows: m plus the distance rows: the rows of ``problem.A`` that change from
+            cycle to cycle (the first ones).
     """
 
     def __init__(self, controller: LocalQPController) -> None:
@@ -497,6 +727,7 @@ class LocalQPWorkspace:
         bounds = controller.bounds
         self.order, self.sample_time = controller.order, controller.sample_time
         T, n, m, rows = self.sample_time, bounds.n_joints, task.dim, controller._rows
+        distance_rows = controller._distance_rows
         K = controller.config.clik_gain
         self._K, self._2K, self._K2 = K, 2.0 * K, K**2  # the products build() forms
         self._K_p, self._K_d, self._q_bar = (
@@ -504,9 +735,9 @@ class LocalQPWorkspace:
             controller.range_damping,
             controller._q_bar,
         )
-        n_rows = m + rows * n
+        n_rows = m + distance_rows + rows * n
         A = np.zeros((n_rows, n))
-        A[m:] = controller._G
+        A[m + distance_rows :] = controller._G
         # [lower; upper] of every row, so that both sides of a one-step row are one (2, n) view.
         self._sides_buffer = np.zeros((2, n_rows))
         self.problem = QuadraticProgram(
@@ -520,16 +751,24 @@ class LocalQPWorkspace:
             m,
             np.zeros(n_rows, dtype=bool),
         )
-        self.changed_rows = m
+        self.changed_rows = m + distance_rows
         self._A_eq = A[:m]
         self._b_eq, self._b_eq_lower = self._sides_buffer[1, :m], self._sides_buffer[0, :m]
-        one_step = self._sides_buffer[:, m:].reshape(2, rows, n)  # (side, row, joint), a view
+        # Distance rows D u >= lower: D and lower rewritten every cycle, the upper side ∞.
+        self._avoidance = controller.config.collision
+        self._pairs = controller._pairs
+        self._braking_rows = controller._distance_braking
+        self._D = A[m : m + distance_rows]
+        self._distance_lower = self._sides_buffer[0, m : m + distance_rows]
+        self._sides_buffer[1, m : m + distance_rows] = np.inf
+        one_step = self._sides_buffer[:, m + distance_rows :].reshape(2, rows, n)  # a view
         self._position_rows = one_step[:, 0]
         self._second_rows = one_step[:, 1] if rows == 2 else None  # rate (k = 1) or velocity
         # Constants of one_step_bounds, (2, n) as [lower side; upper side].
         q_lo, q_hi = bounds.of(0)
         v_lo, v_hi = bounds.of(1)
         a_lo, a_hi = bounds.of(2)
+        self._acceleration = (a_lo, a_hi)
         self._limits = np.stack((q_lo, q_hi))
         self._sides = np.array([[-1.0], [1.0]])
         # Room toward the lower limit brakes with a_hi, toward the upper one with a_lo.
@@ -577,6 +816,8 @@ class LocalQPWorkspace:
         if not self._write_task_row(state, index):
             return False
         self._write_attraction(state)
+        if self._pairs and not self._write_distance_rows(state, t):
+            return False
         return self._write_one_step_rows(state, previous)
 
     def _write_task_row(self, state: FloatArray, index: int) -> bool:
@@ -639,6 +880,47 @@ class LocalQPWorkspace:
         if self.order == 2:
             g += self._K_d @ state[:, 1]
         g *= 2.0
+
+    def _write_distance_rows(self, state: FloatArray, t: float) -> bool:
+        """The rows of :func:`one_step_distance_rows` at q and t + T, in place.
+
+        The same operations on the same values as the plain function. Returns False if a
+        distance or a gradient is NaN (``build()`` refuses such rows).
+        """
+        avoidance, T, p = self._avoidance, self.sample_time, self._pairs
+        assert avoidance is not None
+        margin = avoidance.margin
+        found = avoidance.scene.distances(state[:, 0], t + T)
+        nearest = np.argsort(found.distance, kind="stable")[:p]
+        d = found.distance[nearest]
+        unused = np.isposinf(d)
+        gradient, lower = self._D[:p], self._distance_lower
+        np.take(found.gradient, nearest, axis=0, out=gradient)
+        gradient[unused] = 0.0
+        d[unused] = margin
+        position = lower[:p]
+        np.subtract(margin, d, out=position)
+        if self.order == 1:  # (d_margin - d) / T
+            position /= T
+        else:  # 2 (d_margin - d - T ḋ) / T²
+            rate = gradient @ state[:, 1]
+            position -= T * rate
+            position *= 2.0
+            position /= T**2
+        if self._braking_rows:  # -√(2 a_n (d - d_margin)⁺), then (· - ḋ) / T at k = 2
+            a_n = null_space_deceleration(gradient, self._A_eq, *self._acceleration)
+            with np.errstate(invalid="ignore"):
+                stop = np.sqrt(2.0 * a_n * np.maximum(d - margin, 0.0))
+            stop = np.nan_to_num(stop, nan=np.inf, posinf=np.inf)
+            slowed = lower[p:]
+            np.negative(stop, out=slowed)
+            if self.order == 2:
+                slowed -= rate
+                slowed /= T
+            self._D[p:] = gradient
+            unused = np.concatenate((unused, unused))
+        lower[unused] = -np.inf
+        return math.isfinite(np.add.reduce(self._D, None)) and not np.isnan(lower).any()
 
     def _write_one_step_rows(self, state: FloatArray, previous: FloatArray | None) -> bool:
         """The rows' bounds of :func:`one_step_bounds`; False if a row's sides are unordered."""

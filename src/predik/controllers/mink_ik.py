@@ -9,6 +9,23 @@ same as the MuJoCo plant's), whose joint ranges are set to the ``bounds`` given 
 controller of a comparison gets the same). The command is the joint velocity (k = 1); mink has
 no acceleration or jerk limit, so the metrics show what it produces as finite differences.
 
+With a scenario's ``collision`` (:class:`~predik.collision.avoidance.CollisionAvoidance`) mink
+gets its ``CollisionAvoidanceLimit`` on the same pairs predik checks (:mod:`.peer_collision`): the
+model must hold the scene's obstacles as mocap geoms (``mujoco_model(robot, obstacles=...)``),
+and the limit's geom pairs are (every geom of the robot's links, each obstacle's geom) and, when
+the scene checks self-collision, the link pairs of ``UrdfBodies.self_pairs`` (the SRDF's
+disabled pairs and adjacent links excluded; mink drops the pairs of welded or parent-child
+bodies itself, e.g. the base link and the obstacles). ``minimum_distance_from_collisions`` is
+the margin, ``collision_detection_distance`` the margin + :data:`~.peer_collision.DETECTION_RANGE`
+(0.1 m), the gain mink's default (:data:`~.peer_collision.MINK_COLLISION_GAIN`, 0.85). MuJoCo
+measures the same convex hulls of the collision meshes as predik's scene (``mj_geomDistance``);
+with ``UrdfBodies(shapes="capsules")`` the scene's bounding capsules are added to the model as
+geoms of their links (``body_shapes=``, :func:`~.peer_collision.mujoco_body_shapes`) and the
+pairs are theirs, one geom per body.
+A moving obstacle's mocap body is posed at ``obstacle.placement(t)`` in mink's configuration
+every cycle before its kinematics run. The limit is one step long and blind to the obstacle's
+own motion, so it is no hard guarantee; the scenario's ``clearance_min`` reports what mink kept.
+
 mink is optional (the [mujoco] extra): :data:`MINK_AVAILABLE` is False when it is not
 installed, and building :class:`MinkController` then raises
 :class:`~predik.exceptions.InvalidInputError` saying how to install it.
@@ -23,6 +40,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..collision.avoidance import CollisionAvoidance
 from ..cycle.ladder import Level
 from ..exceptions import InvalidInputError
 from ..limits.bounds import JointBounds
@@ -32,6 +50,12 @@ from ..tasks.pose import PoseTask
 from ..tasks.task import PositionTask, Task, check_initial_error
 from ..validation import FloatArray, as_float_array, as_positive_float
 from .base import Controller, StepResult, as_initial_state, cycle_time
+from .peer_collision import (
+    DETECTION_RANGE,
+    MINK_COLLISION_GAIN,
+    body_links,
+    urdf_bodies,
+)
 
 try:
     import mink
@@ -70,10 +94,16 @@ class MinkController(Controller):
         solver_settings: Settings passed to the backend (default :data:`MINK_SOLVER_SETTINGS`
             for DAQP).
         start_tolerance: Largest accepted task error at the initial state (m and rad).
+        collision: Obstacles (and self-collision pairs) to keep ``collision.margin`` away
+            from, with mink's ``CollisionAvoidanceLimit`` (see the module docstring); ``model``
+            must hold its scene's obstacles (and, for bounding capsules, their geoms), and its
+            bodies must be :class:`~predik.collision.urdf.UrdfBodies`. None: no collision
+            limit.
 
     Raises:
         InvalidInputError: If mink is not installed, the model's joints differ from the
-            bounds', or the task is not one of the above.
+            bounds', the task is not one of the above, or the model lacks the scene's
+            obstacles or bodies.
     """
 
     name = "mink"
@@ -91,6 +121,7 @@ class MinkController(Controller):
         solver: str = "daqp",
         solver_settings: dict[str, Any] | None = None,
         start_tolerance: float = 1e-3,
+        collision: CollisionAvoidance | None = None,
     ) -> None:
         if not MINK_AVAILABLE:
             raise InvalidInputError(MINK_MISSING)
@@ -144,6 +175,9 @@ class MinkController(Controller):
                 },
             ),
         ]
+        self.collision = collision
+        if collision is not None:
+            self._limits.append(_collision_limit(model, self._model, collision))
         self._configuration = mink.Configuration(self._model)
         self._q = np.zeros(self._model.nq)
         self._size = {"variables": n, "equalities": 0, "inequalities": 0}
@@ -168,6 +202,12 @@ class MinkController(Controller):
         self._q[self._mujoco.qpos_index] = q
         self._configuration.update(self._q)
 
+    def _update_at(self, q: FloatArray, t: float) -> None:
+        """As :meth:`_update`, the obstacles posed at t first."""
+        if self.collision is not None:
+            self._mujoco.place_obstacles(self._configuration.data, t)
+        self._update(q)
+
     def reset(self, xi0: ArrayLike, t0: float = 0.0) -> None:
         """Check the start (bounds, task error) and set the posture target."""
         t0 = cycle_time(t0, "t0")
@@ -176,7 +216,7 @@ class MinkController(Controller):
         posture = np.zeros(self._model.nq)
         posture[self._mujoco.qpos_index] = q0 if self._posture is None else self._posture
         self._posture_task.set_target(posture)
-        self._update(q0)
+        self._update_at(q0, t0)
         self._frame_task.set_target(self._target(t0 + self.sample_time))
         problem = mink.build_ik(
             self._configuration,
@@ -192,7 +232,7 @@ class MinkController(Controller):
         start, state = self._begin_cycle(xi, t)
         if state is None:
             return self._brake("state measurement contains NaN or inf", start, None, solves=1)
-        self._update(state[:, 0])
+        self._update_at(state[:, 0], t)
         self._frame_task.set_target(self._target(t + self.sample_time))
         try:
             velocity = mink.solve_ik(
@@ -214,6 +254,59 @@ class MinkController(Controller):
             solves=1,
             build_time=total,
         )
+
+
+def _collision_limit(model: MujocoModel, bounded: Any, collision: CollisionAvoidance) -> Any:
+    """A ``mink.CollisionAvoidanceLimit`` on ``bounded`` for the scene's pairs (see the module).
+
+    Raises:
+        InvalidInputError: If ``model`` does not hold the scene's obstacles, or its robot has
+            no geom on a link the scene checks.
+    """
+    obstacles = tuple(collision.scene.obstacles)
+    if len(model.obstacles) != len(obstacles) or any(
+        a is not b for a, b in zip(model.obstacles, obstacles, strict=False)
+    ):
+        raise InvalidInputError(
+            f"the MuJoCo model holds {len(model.obstacles)} obstacles, the collision scene "
+            f"{len(obstacles)} others: build it with mujoco_model(robot, "
+            "obstacles=collision.scene.obstacles)"
+        )
+    bodies = urdf_bodies(collision, None, "mink")
+    if bodies.shapes == "capsules":  # the scene's capsules, one geom per body
+        if len(model.body_geoms) != len(bodies.names):
+            raise InvalidInputError(
+                f"the collision scene's {len(bodies.names)} bounding capsules need as many body "
+                f"geoms in the MuJoCo model, it has {len(model.body_geoms)}: build it with "
+                "mujoco_model(robot, body_shapes=mujoco_body_shapes(collision))"
+            )
+        groups = [[geom] for geom in model.body_geoms]
+    else:  # the URDF's meshes: MuJoCo's geoms of each body's link
+        by_link: dict[str, list[int]] = {}
+        for geom in model.robot_geoms():
+            body = str(model.model.body(model.model.geom_bodyid[geom]).name)
+            by_link.setdefault(body, []).append(geom)
+        links = body_links(bodies)
+        missing = sorted(set(links) - set(by_link))
+        if missing:
+            raise InvalidInputError(
+                f"the MuJoCo model has no geom on links {missing} that the collision scene checks"
+            )
+        groups = [by_link[link] for link in links]
+    robot_geoms = sorted({geom for group in groups for geom in group})
+    pairs: list[tuple[list[int], list[int]]] = [
+        (robot_geoms, [geom]) for geom in model.obstacle_geoms
+    ]
+    if collision.scene.self_collision:
+        pairs += [(groups[i], groups[j]) for i, j in bodies.self_pairs]
+    margin = float(collision.margin)
+    return mink.CollisionAvoidanceLimit(
+        bounded,
+        pairs,
+        gain=MINK_COLLISION_GAIN,
+        minimum_distance_from_collisions=margin,
+        collision_detection_distance=margin + DETECTION_RANGE,
+    )
 
 
 def _bounded_model(model: MujocoModel, bounds: JointBounds) -> Any:

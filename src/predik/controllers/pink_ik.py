@@ -13,6 +13,22 @@ velocity's rate too, as predik's k = 1 controllers do on URDF robots. The comman
 velocity (order k = 1): pink has no jerk bound to enforce, so the metrics show the jerks (and,
 without ``acceleration_limit``, the accelerations) it produces, as finite differences.
 
+With a scenario's ``collision`` (:class:`~predik.collision.avoidance.CollisionAvoidance`) pink
+gets its ``SelfCollisionBarrier`` on the same pairs predik checks (:mod:`.peer_collision`): a
+Pinocchio collision model of the scene's bodies (the same coal shapes at the same placements:
+the meshes' convex hulls, or the bounding capsules of ``UrdfBodies(shapes="capsules")``) with
+every obstacle added as a geometry object fixed to the universe (joint 0), the pairs (moving
+body, obstacle) and, when the scene checks self-collision, ``UrdfBodies.self_pairs`` (the SRDF's
+disabled pairs and adjacent links excluded). The barrier is h = d − d_min with d_min the margin,
+on the ``pairs_per_instant`` nearest pairs (as predik's rows per instant), gain γ =
+:data:`~.peer_collision.PINK_BARRIER_GAIN` = 20 /s (pink's whole-body collision example) and no
+safe-displacement cost (:data:`~.peer_collision.PINK_SAFE_DISPLACEMENT_GAIN`). A moving
+obstacle's geometry placement is set to ``obstacle.placement(t)`` every cycle, and the barrier's
+cache is cleared every cycle (pink keeps h and J_h while q stays within ``np.allclose`` of the
+last q, which would freeze a moving obstacle in front of a slow arm). A barrier is no hard
+guarantee: the rows are linear in Δq about the measured q, one step long, and blind to the
+obstacle's own motion; the scenario's ``clearance_min`` reports what pink kept.
+
 pink is optional: :data:`PINK_AVAILABLE` is False when it is not installed, and building
 :class:`PinkController` then raises :class:`~predik.exceptions.InvalidInputError` saying how to
 install it.
@@ -27,6 +43,7 @@ import numpy as np
 import pinocchio as pin
 from numpy.typing import ArrayLike
 
+from ..collision.avoidance import CollisionAvoidance
 from ..cycle.ladder import Level
 from ..exceptions import InvalidInputError
 from ..limits.bounds import JointBounds
@@ -37,9 +54,17 @@ from ..tasks.streaming import StreamingPoseTask, StreamingPositionTask
 from ..tasks.task import PositionTask, Task, check_initial_error
 from ..validation import FloatArray, as_float_array, as_positive_float
 from .base import Controller, StepResult, as_initial_state, cycle_time
+from .peer_collision import (
+    PINK_BARRIER_GAIN,
+    PINK_SAFE_DISPLACEMENT_GAIN,
+    body_links,
+    collision_geometry,
+    urdf_bodies,
+)
 
 try:
     import pink
+    from pink.barriers import SelfCollisionBarrier
     from pink.exceptions import PinkError
     from pink.limits import AccelerationLimit, ConfigurationLimit, VelocityLimit
     from pink.tasks import FrameTask, PostureTask
@@ -84,9 +109,14 @@ class PinkController(Controller):
             by 1e-6 / T² = 1 rad/s² at 1 kHz).
         start_tolerance: Largest accepted task error at the initial state (m and rad).
         acceleration_limit: Also bound q̈ by ``bounds`` (pink's ``AccelerationLimit``).
+        collision: Obstacles (and self-collision pairs) to keep ``collision.margin`` away
+            from, with pink's ``SelfCollisionBarrier`` (see the module docstring); its scene's
+            bodies must be :class:`~predik.collision.urdf.UrdfBodies` of ``robot``. None: no
+            barrier.
 
     Raises:
-        InvalidInputError: If pink is not installed, or the task is not one of the above.
+        InvalidInputError: If pink is not installed, the task is not one of the above, or
+            the collision scene is not on the robot's URDF geometry.
     """
 
     name = "pink"
@@ -105,6 +135,7 @@ class PinkController(Controller):
         solver_settings: dict[str, Any] | None = None,
         start_tolerance: float = 1e-3,
         acceleration_limit: bool = False,
+        collision: CollisionAvoidance | None = None,
     ) -> None:
         if not PINK_AVAILABLE:
             raise InvalidInputError(PINK_MISSING)
@@ -151,6 +182,22 @@ class PinkController(Controller):
         self._data = self._model.createData()
         self._configuration: Any = None
         self._size = {"variables": robot.n_joints, "equalities": 0, "inequalities": 0}
+        self.collision = collision
+        self._barriers: list[Any] = []
+        self._geometry: Any = None
+        self._obstacle_objects: list[int] = []  # geometry object index of each obstacle
+        if collision is not None:
+            self._geometry, self._obstacle_objects = _collision_model(robot, collision)
+            self._barriers.append(
+                SelfCollisionBarrier(
+                    n_collision_pairs=min(
+                        collision.pairs_per_instant, len(self._geometry.collisionPairs)
+                    ),
+                    gain=PINK_BARRIER_GAIN,
+                    safe_displacement_gain=PINK_SAFE_DISPLACEMENT_GAIN,
+                    d_min=float(collision.margin),
+                )
+            )
 
     def __repr__(self) -> str:
         return f"PinkController(robot={self.robot!r}, solver={self.solver!r})"
@@ -158,6 +205,18 @@ class PinkController(Controller):
     def qp_size(self) -> dict[str, int]:
         """Variables (n), equalities (none) and the inequality rows of pink's limits."""
         return dict(self._size)
+
+    def _place_obstacles(self, t: float) -> None:
+        """The obstacles' geometry objects at ``obstacle.placement(t)``; barrier caches cleared."""
+        if self.collision is None:
+            return
+        for obstacle, index in zip(
+            self.collision.scene.obstacles, self._obstacle_objects, strict=True
+        ):
+            rotation, position = obstacle.placement(t)
+            self._geometry.geometryObjects[index].placement = pin.SE3(rotation, position)
+        for barrier in self._barriers:
+            barrier._Barrier__q_cache = None  # pink's cache is keyed on q alone
 
     def _target(self, t: float) -> Any:
         """The reference pose at t as a ``pinocchio.SE3``.
@@ -183,8 +242,13 @@ class PinkController(Controller):
         self._posture_task.set_target(self.robot.to_configuration(posture))
         if self._acceleration is not None:  # starts at rest
             self._acceleration.set_last_integration(np.zeros(self.n_joints), self.sample_time)
+        self._place_obstacles(t0)
         self._configuration = pink.Configuration(
-            self._model, self._data, self.robot.to_configuration(q0), copy_data=False
+            self._model,
+            self._data,
+            self.robot.to_configuration(q0),
+            copy_data=False,
+            collision_model=self._geometry,
         )
         self._frame_task.set_target(self._target(t0 + self.sample_time))
         problem = pink.build_ik(
@@ -192,6 +256,7 @@ class PinkController(Controller):
             (self._frame_task, self._posture_task),
             self.sample_time,
             limits=self._limits,
+            barriers=self._barriers,
         )
         self._size["inequalities"] = 0 if problem.G is None else int(problem.G.shape[0])
         self._start(t0)
@@ -201,6 +266,7 @@ class PinkController(Controller):
         start, state = self._begin_cycle(xi, t)
         if state is None or self._configuration is None:
             return self._fault("state measurement contains NaN or inf", start)
+        self._place_obstacles(t)
         self._configuration.update(self.robot.to_configuration(state[:, 0]))
         self._frame_task.set_target(self._target(t + self.sample_time))
         try:
@@ -210,6 +276,7 @@ class PinkController(Controller):
                 self.sample_time,
                 solver=self.solver,
                 limits=self._limits,
+                barriers=self._barriers,
                 **self.solver_settings,
             )
         except PinkError as error:
@@ -232,6 +299,39 @@ class PinkController(Controller):
 
 
 _NO_LIMIT = 1e30  # pink reads a limit at or beyond 1e20 as none
+
+
+def _collision_model(robot: PinocchioRobot, collision: CollisionAvoidance) -> tuple[Any, list[int]]:
+    """The robot's collision model with the obstacles and the checked pairs (module docstring).
+
+    Returns the ``pinocchio.GeometryModel`` and the geometry object index of each obstacle.
+    """
+    bodies = urdf_bodies(collision, robot, "pink")
+    geometry = collision_geometry(bodies)
+    links = body_links(bodies)
+    n_bodies = len(bodies.names)
+    obstacles = []
+    for index, obstacle in enumerate(collision.scene.obstacles):
+        rotation, position = obstacle.placement(0.0)
+        item = pin.GeometryObject(
+            f"predik_obstacle_{index}", 0, 0, pin.SE3(rotation, position), obstacle.geometry()
+        )
+        obstacles.append(int(geometry.addGeometryObject(item)))
+    moving = [
+        b for b, item in enumerate(geometry.geometryObjects) if b < n_bodies and item.parentJoint
+    ]
+    for body in moving:
+        for index in obstacles:
+            geometry.addCollisionPair(pin.CollisionPair(body, index))
+    if collision.scene.self_collision:
+        for first, second in bodies.self_pairs:
+            geometry.addCollisionPair(pin.CollisionPair(first, second))
+    if len(geometry.collisionPairs) == 0:
+        raise InvalidInputError(
+            f"no pair of {robot!r}'s moving bodies ({', '.join(links)}) to keep clear: the "
+            "scene has no obstacle and no self-collision pair"
+        )
+    return geometry, obstacles
 
 
 def _symmetric(limits: tuple[FloatArray, FloatArray]) -> FloatArray:

@@ -7,31 +7,50 @@ the time :math:`t + b_i` (moving obstacles), and the nearest pairs give the rows
 .. math::  d(\hat q_i) + \nabla d(\hat q_i)^T\,(q(b_i) - \hat q_i) \ge d_{margin},
     \qquad q(b_i) = (L_{0c}\,\xi_0 + F_{0c}\,u)_i,
 
-linear in the QP's variables. A fixed number of rows per instant keeps the QP's structure from
-cycle to cycle: the ``pairs_per_instant`` nearest pairs within the scene's reach get a row, the
-rest of the block is unbounded (a row the solver ignores).
+linear in the QP's variables. Rows at chosen instants τ between and after the control instants
+guard the stretches the control instants do not see (a long input step can carry a link through
+an obstacle and out again between two of them). They are linearised on the previous cycle's
+plan too, read through the control instants: the steps :math:`\hat u = F_{0c}^{-1}(\hat q -
+L_{0c}\xi_0)` that reach q̂ from the measured state give :math:`\check q(τ) = L(τ)\xi_0 +
+F(τ)\hat u` (for k = 1 the straight line between the q̂; the previous plan itself when the
+plant followed it). Rows after the control horizon are soft, as the far bound rows are.
+
+A fixed number of rows per instant keeps the QP's structure from cycle to cycle: the
+``pairs_per_instant`` nearest pairs within the scene's reach get a row, the rest of the block
+is unbounded (a row the solver ignores).
 """
 
 from __future__ import annotations
+
+from collections.abc import Sequence
 
 import numpy as np
 
 from ..collision.scene import CollisionScene
 from ..exceptions import InvalidInputError
 from ..model import PredictionModel
+from ..validation import FloatArray
 from .terms import Cycle, CycleRows, RowBlock
 
 
 class DistanceRows(CycleRows):
-    """Keep every checked pair at least ``margin`` apart at the control instants.
+    """Keep every checked pair at least ``margin`` apart at the control instants (and others).
 
     Args:
         scene: The robot's bodies, the obstacles and the pairs.
         margin: d_margin [m].
-        pairs_per_instant: Rows per control instant: the nearest pairs get them.
+        pairs_per_instant: Rows per instant: the nearest pairs get them.
+        instants: Further instants τ [s] (after now, within the prediction horizon) whose
+            predicted configurations get rows too; those after the control horizon are soft.
     """
 
-    def __init__(self, scene: CollisionScene, margin: float, pairs_per_instant: int = 4) -> None:
+    def __init__(
+        self,
+        scene: CollisionScene,
+        margin: float,
+        pairs_per_instant: int = 4,
+        instants: Sequence[float] = (),
+    ) -> None:
         if not isinstance(scene, CollisionScene):
             raise InvalidInputError(f"scene must be a CollisionScene, got {type(scene).__name__}")
         margin = float(margin)
@@ -45,34 +64,139 @@ class DistanceRows(CycleRows):
             raise InvalidInputError(
                 f"pairs_per_instant must be a positive integer, got {pairs_per_instant!r}"
             )
+        extra = np.asarray(instants, dtype=float).ravel()
+        if not (np.isfinite(extra).all() and (extra > 0.0).all()):
+            raise InvalidInputError(
+                f"distance-row instants must be positive times [s], got {list(instants)!r}"
+            )
         self.scene, self.margin = scene, margin
         self.pairs_per_instant = min(pairs_per_instant, scene.n_pairs)
+        self.instants: FloatArray = np.unique(extra)
+        self._model: PredictionModel | None = None
+        lever_bounds = getattr(scene.bodies, "lever_bounds", None)
+        self._levers: FloatArray | None = None if lever_bounds is None else lever_bounds()
+        self._body_factor = 2.0 if scene.self_collision and scene.bodies.self_pairs else 1.0
+        self._obstacle_speed = max((o.speed_bound for o in scene.obstacles), default=0.0)
 
     def __repr__(self) -> str:
         return (
             f"DistanceRows({self.scene.n_pairs} pairs, margin={self.margin}, "
-            f"pairs_per_instant={self.pairs_per_instant})"
+            f"pairs_per_instant={self.pairs_per_instant}, instants={self.instants.tolist()})"
         )
 
+    def times(self, model: PredictionModel) -> FloatArray:
+        """The instants with rows: the control ends b_i, then :attr:`instants` [s]."""
+        horizon = model.grid.prediction_horizon
+        if self.instants.size and self.instants[-1] > horizon + 1e-12:
+            raise InvalidInputError(
+                f"distance-row instant {self.instants[-1]!r} s lies beyond the prediction "
+                f"horizon {horizon!r} s; choose instants within it"
+            )
+        return np.concatenate((model.grid.control_ends, self.instants))
+
     def count(self, model: PredictionModel) -> int:
-        """C × pairs_per_instant."""
-        return model.grid.n_control * self.pairs_per_instant
+        """(C + number of instants) × pairs_per_instant."""
+        return self.times(model).size * self.pairs_per_instant
+
+    def soft(self, model: PredictionModel) -> np.ndarray:
+        """The rows of instants after the control horizon b_c."""
+        after = self.times(model) > model.grid.control_ends[-1] * (1.0 + 1e-12)
+        return np.repeat(after, self.pairs_per_instant)
+
+    def _prepare(self, model: PredictionModel) -> None:
+        """The model's constant responses at the row instants (once per model)."""
+        if self._model is model:
+            return
+        c = model.grid.n_control
+        self._L, self._F = model.at(self.times(model), 0)  # (r, k), (r, c)
+        # q̂ = L_0c ξ0 + F_0c û: F_0c is lower triangular with a positive diagonal.
+        self._to_steps = np.linalg.inv(self._F[:c])
+        self._times, self._model = self.times(model), model
+        self._soft = self.soft(model)
+        rows = self._times.size
+        self._written = np.ones(rows, dtype=bool)  # instants whose matrix may hold nonzeros
+        # Per instant, the last cycle that found no pair within reach: where, when, its gaps.
+        self._points = np.zeros((rows, model.n_joints))
+        self._at = np.zeros(rows)
+        self._gaps = np.full(rows, -np.inf)
+
+    def linearization_points(self, cycle: Cycle, model: PredictionModel) -> FloatArray:
+        """q̂_i at the control instants, then q̌(τ) at the further instants, ``(r, n)``."""
+        self._prepare(model)
+        c = model.grid.n_control
+        if not self.instants.size:
+            return np.asarray(cycle.linearization)
+        free = self._L @ cycle.state.T  # (r, n): q without input
+        steps = self._to_steps @ (cycle.linearization - free[:c])  # û, (c, n)
+        return np.vstack((cycle.linearization, free[c:] + self._F[c:] @ steps))
 
     def rows(self, cycle: Cycle, model: PredictionModel) -> RowBlock:
-        """Row r of block i: ``∇dᵀ (F_0c u)_i ≥ margin − d + ∇dᵀ q̂_i − ∇dᵀ (L_0c ξ0)_i``."""
-        ends = model.grid.control_ends
-        c, n, per = ends.size, model.n_joints, self.pairs_per_instant
-        L0c, F0c = model.at(ends, 0)
-        free = L0c @ cycle.state.T  # (c, n): q(b_i) without input
-        A = np.zeros((c * per, c * n))
-        lower = np.full(c * per, -np.inf)
-        q_hat = cycle.linearization  # (c, n)
-        found = self.scene.distances(q_hat, cycle.time + ends)  # (c, P), (c, P, n)
-        nearest = np.argsort(found.distance, axis=1)[:, :per]  # (c, per): the nearest pairs
-        finite = np.isfinite(np.take_along_axis(found.distance, nearest, axis=1))
-        for i, r in zip(*np.nonzero(finite), strict=True):
-            pair, row = nearest[i, r], i * per + r
-            gradient = found.gradient[i, pair]
-            A[row] = np.kron(F0c[i], gradient)
-            lower[row] = self.margin - found.distance[i, pair] + gradient @ (q_hat[i] - free[i])
-        return RowBlock(A, lower, np.full(c * per, np.inf), np.zeros(c * per, bool))
+        """Row r of instant i: ``∇dᵀ (F u)_i ≥ margin − d + ∇dᵀ q̂_i − ∇dᵀ (L ξ0)_i``."""
+        self._prepare(model)
+        rows = self.count(model)
+        block = RowBlock(
+            np.zeros((rows, model.n_input)),
+            np.full(rows, -np.inf),
+            np.full(rows, np.inf),
+            self._soft,
+        )
+        self.write(cycle, model, block)
+        return block
+
+    def write(self, cycle: Cycle, model: PredictionModel, out: RowBlock) -> None:
+        """Write the rows into ``out`` in place (every row unbounded above).
+
+        An instant with no pair within the scene's reach gets rows unbounded below too (rows
+        the solver ignores) with a zero matrix. While its configuration and the obstacles have
+        moved too little since such a cycle for any pair to have come within reach
+        (:meth:`_clear_instants`), the scene is not asked about it again.
+        """
+        self._prepare(model)
+        out.upper[:] = np.inf  # the workspace writes the changing rows' bounds every cycle
+        per, n, c = self.pairs_per_instant, model.n_joints, model.grid.n_control
+        points = self.linearization_points(cycle, model)  # (r, n)
+        times = cycle.time + self._times
+        lower = out.lower.reshape(-1, per)
+        A = out.A.reshape(-1, per, c, n)
+        asked = np.flatnonzero(~self._clear_instants(points, times))
+        near = asked[:0]
+        if asked.size:
+            found = self.scene.distances(points[asked], times[asked])  # (a, P), (a, P, n)
+            within = np.isfinite(found.distance).any(axis=1)
+            clear, near = asked[~within], asked[within]
+            self._gaps[near] = -np.inf
+            if clear.size:  # certify them: their gaps now, where they are now
+                self._points[clear], self._at[clear] = points[clear], times[clear]
+                self._gaps[clear] = self.scene.separations(points[clear], times[clear])
+            if near.size:
+                distance, gradient = found.distance[within], found.gradient[within]
+                nearest = np.argsort(distance, axis=1)[:, :per]  # (b, per)
+                picks = np.arange(near.size)[:, None]
+                distance, gradient = distance[picks, nearest], gradient[picks, nearest]
+                free = self._L[near] @ cycle.state.T  # (b, n): q without input at the instants
+                # Pairs beyond reach have distance inf and a zero gradient (the scene's
+                # contract): their rows read lower = −inf, rows the solver ignores.
+                A[near] = self._F[near, None, :, None] * gradient[:, :, None, :]
+                slack = (gradient @ (points[near] - free)[:, :, None])[..., 0]  # ∇dᵀ(q̂ − Lξ0)
+                lower[near] = self.margin - distance + slack
+        empty = np.ones(self._times.size, dtype=bool)
+        empty[near] = False
+        lower[empty] = -np.inf
+        stale = empty & self._written
+        if stale.any():
+            A[stale] = 0.0
+        self._written = ~empty
+
+    def _clear_instants(self, points: FloatArray, times: FloatArray) -> np.ndarray:
+        """The instants at which no pair can be within reach, by the last cycle that found none.
+
+        A body point moves by at most Σ_l R_l |Δq_l| (the bodies' lever bounds R), an
+        obstacle by its speed bound times the time between, so every pair's bounding-sphere
+        gap is at least its gap then minus both (twice the first between two bodies): where
+        that exceeds the reach, the scene would find nothing within reach.
+        """
+        if self._levers is None:
+            return np.zeros(self._times.size, dtype=bool)
+        moved = self._body_factor * (np.abs(points - self._points) @ self._levers)
+        moved += self._obstacle_speed * np.abs(times - self._at)
+        return np.asarray(self._gaps - moved > self.scene.reach)

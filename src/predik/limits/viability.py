@@ -111,7 +111,7 @@ def viability_rows(
     ):
         with np.errstate(invalid="ignore"):  # an infinite range: inf, or 0·inf
             reach = np.sqrt(2.0 * deceleration * (q_hi - q_lo))
-        top = np.fmin(speed, np.nan_to_num(reach, nan=np.inf))
+        top = np.fmin(speed, np.nan_to_num(reach, nan=np.inf, posinf=np.inf))
         finite = np.isfinite(top) & (top > 0.0)
         slopes, offsets = braking_segments(np.where(finite, top, 1.0), deceleration, segments)
         slopes, offsets = np.where(finite, slopes, 0.0), np.where(finite, offsets, 0.0)
@@ -204,8 +204,8 @@ def jerk_braking_rows(
                 continue  # at b_c the state rows bound q … q̈; at rest only q is left
             lo, hi = bounds.of(d)
             weights = response[i, d]  # (3,)
-            G = sum(weights[r] * F_x[r] for r in range(3))
-            M = sum(weights[r] * L_x[r] for r in range(3))
+            G = np.einsum("r,rij->ij", weights, F_x[:3])
+            M = np.einsum("r,rij->ij", weights, L_x[:3])
             blocks.append(
                 InequalityRows(
                     G,

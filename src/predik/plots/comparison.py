@@ -7,11 +7,13 @@ blue, one panel per joint; :data:`RUN_STYLES` keeps those colours and adds the p
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
 from matplotlib.lines import Line2D
 
+from ..collision.avoidance import CollisionAvoidance
 from ..exceptions import InvalidInputError
 from ..limits.bounds import DERIVATIVE_NAMES, UNITS, JointBounds
 from ..robots.base import Robot
@@ -25,8 +27,16 @@ RUN_STYLES: dict[str, dict[str, Any]] = {
     "predictive": {"color": "tab:blue", "linestyle": "-", "linewidth": 1.4},
     "local-qp": {"color": "magenta", "linestyle": "--", "linewidth": 1.2},
     "pinv": {"color": "tab:green", "linestyle": ":", "linewidth": 1.3},
+    "predictive-ignoring-obstacles": {"color": "tab:orange", "linestyle": "--", "linewidth": 1.2},
+    "pink": {"color": "tab:purple", "linestyle": "-.", "linewidth": 1.2},
+    "mink": {"color": "tab:brown", "linestyle": "-.", "linewidth": 1.2},
 }
-_DARKER: dict[str, str] = {"predictive": "navy", "local-qp": "darkmagenta", "pinv": "darkgreen"}
+_DARKER: dict[str, str] = {
+    "predictive": "navy",
+    "local-qp": "darkmagenta",
+    "pinv": "darkgreen",
+    "predictive-ignoring-obstacles": "darkorange",
+}
 _DEFAULT_STYLE: dict[str, Any] = {"color": "0.3", "linestyle": "-.", "linewidth": 1.0}
 
 Run = tuple[str, str, RunLog]
@@ -156,3 +166,54 @@ def task_error_comparison_figure(
         axes[0].set_title(title, fontsize=11)
     fig.tight_layout()
     return fig, axes if rows == 2 else axes[0]
+
+
+def clearance_comparison_figure(
+    runs: Sequence[Run], avoidance: CollisionAvoidance, title: str = ""
+) -> tuple[Any, Any]:
+    """The smallest distance between any checked pair [m] over time, for every run.
+
+    The margin is a dash-dotted line, overlap (d < 0) is shaded: what ``clearance_min``
+    summarises, sample by sample.
+
+    Args:
+        runs: ``(label, kind, log)`` per run.
+        avoidance: The scenario's obstacles and margin (the distances are computed here, for
+            every run alike, whatever the controller avoided).
+        title: Figure title.
+
+    Returns:
+        ``(fig, axes)``: the whole range above, zoomed in on the margin below.
+    """
+    if not runs:
+        raise InvalidInputError("runs must contain at least one run, got none")
+    scene = replace(avoidance.scene, reach=np.inf)  # every pair, every sample
+    fig = new_figure((10, 6.0))
+    axes = fig.subplots(2, 1, sharex=True, gridspec_kw={"height_ratios": [1.0, 1.3]})
+    lowest = 0.0
+    for label, kind, log in runs:
+        times = log.time[: len(log.positions)]
+        found = scene.distances(log.positions, times, gradients=False).distance.min(axis=1)
+        style = dict(_style(kind))
+        if log.order >= 2:
+            style["color"] = _DARKER.get(kind, style["color"])
+        for ax in axes:
+            ax.plot(times, found, label=label, **style)
+        lowest = min(lowest, float(found.min()))
+    margin = avoidance.margin
+    bottom = min(1.2 * lowest, -0.25 * max(margin, 0.01))
+    for ax in axes:
+        ax.axhline(margin, color="k", linestyle="-.", linewidth=1.0, label="margin")
+        ax.axhspan(bottom, 0.0, color="tab:red", alpha=0.12, lw=0)
+        ax.axhline(0.0, color="tab:red", linewidth=0.8)
+        ax.grid(alpha=0.3)
+    # The lower panel zooms in on the margin, where the runs differ.
+    axes[1].set_ylim(bottom, margin + 4.0 * max(margin, 0.01))
+    axes[0].set_ylabel("smallest distance [m]")
+    axes[1].set_ylabel("near the margin [m]")
+    axes[1].set_xlabel("time [s]")
+    axes[0].legend(fontsize=9, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    if title:
+        axes[0].set_title(title, fontsize=11)
+    fig.tight_layout()
+    return fig, axes

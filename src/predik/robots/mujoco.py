@@ -11,13 +11,28 @@
   one hinge about z per joint, the arm in the vertical x-y plane with gravity along −y, each
   link a uniform rod of :data:`PLANAR_LINK_DENSITY` kg per metre.
 
-Contacts are disabled: predik's controllers know no collision geometry, and a link touching
-another would be a different experiment. The effort limits τ_max come from the URDF's
-``<limit effort>`` (for the planar arm: :func:`planar_effort_limits`).
+Contacts are disabled: the physics never makes a link touch another or an obstacle (that
+would be a different experiment); keeping clear is the controllers' task, measured by the
+scenario's clearance. The effort limits τ_max come from the URDF's ``<limit effort>`` (for the
+planar arm: :func:`planar_effort_limits`).
+
+Obstacles (``obstacles=``, :mod:`predik.collision.shapes`) are added for mink's
+``CollisionAvoidanceLimit``, which measures distances between the model's geoms
+(``mj_geomDistance``): each is a mocap body ``predik_obstacle_<i>`` holding one geom of the same
+name (sphere, capsule, box or plane for a half-space), posed by :meth:`MujocoModel.place_obstacles`
+at ``obstacle.placement(t)``, so a moving obstacle moves without entering the dynamics. A mocap
+body is its own weld, so mink keeps every pair of a moving link and an obstacle (a world-body
+geom would be welded to the base, and mink would drop the pairs of the first link). The geoms
+keep MuJoCo's default ``contype``/``conaffinity`` (mink checks them) and collide with nothing
+since contacts are disabled model-wide; the plant's model is built without obstacles. Robot
+bodies that are not the URDF's own geometry (``body_shapes=``: predik's bounding capsules of
+``UrdfBodies(shapes="capsules")``) are added the same way, as massless hidden geoms of their
+links, for mink's pairs to be predik's.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -25,6 +40,7 @@ from xml.etree import ElementTree
 
 import numpy as np
 
+from ..collision.shapes import Box, Capsule, HalfSpace, Obstacle, Sphere, rotation_onto_z
 from ..exceptions import InvalidInputError, RobotModelError
 from ..validation import FloatArray, readonly
 from .base import Robot
@@ -44,6 +60,15 @@ MUJOCO_MISSING = (
 
 END_EFFECTOR_SITE = "predik_end_effector"
 """The site on the task's frame in every model built here."""
+
+OBSTACLE_PREFIX = "predik_obstacle_"
+"""Obstacle i (from 0) is the mocap body and geom ``predik_obstacle_<i>``."""
+
+BODY_PREFIX = "predik_body_"
+"""Shape i (from 0) of ``body_shapes`` is the geom ``predik_body_<i>`` on its link's body."""
+
+OBSTACLE_RGBA = (0.85, 0.25, 0.2, 0.5)
+"""Colour of the obstacles' geoms (drawn only)."""
 
 PLANAR_LINK_DENSITY = 1.0
 """Mass per length of a planar arm's links [kg/m]: a unit link weighs 1 kg (an aluminium tube
@@ -77,6 +102,9 @@ class MujocoModel:
         effort_limit: τ_max of each joint [N·m or N], ``(n,)`` (inf: none).
         site: Index of :data:`END_EFFECTOR_SITE`, on the task's frame.
         joint_names: MuJoCo's joint names, in the order of q.
+        obstacles: The obstacles added as mocap bodies, in order (empty: none).
+        obstacle_geoms: The geom id of each obstacle, ``(len(obstacles),)``.
+        body_geoms: The geom id of each of ``mujoco_model``'s ``body_shapes`` (empty: none).
     """
 
     model: Any
@@ -85,6 +113,9 @@ class MujocoModel:
     effort_limit: FloatArray
     site: int
     joint_names: tuple[str, ...]
+    obstacles: tuple[Obstacle, ...] = ()
+    obstacle_geoms: tuple[int, ...] = ()
+    body_geoms: tuple[int, ...] = ()
 
     @property
     def n_joints(self) -> int:
@@ -98,8 +129,33 @@ class MujocoModel:
         mujoco.mj_kinematics(self.model, data)
         return data.site_xpos[self.site].copy(), data.site_xmat[self.site].reshape(3, 3).copy()
 
+    def robot_geoms(self) -> tuple[int, ...]:
+        """The URDF's geoms of the robot's links (not the world's, obstacles' or body shapes')."""
+        other = set(self.obstacle_geoms) | set(self.body_geoms)
+        return tuple(
+            g
+            for g in range(self.model.ngeom)
+            if int(self.model.geom_bodyid[g]) != 0 and g not in other
+        )
 
-def mujoco_model(robot: Robot, timestep: float | None = None) -> MujocoModel:
+    def place_obstacles(self, data: Any, t: float) -> None:
+        """Pose the obstacles' mocap bodies in ``data`` at ``obstacle.placement(t)``.
+
+        The kinematics (``mj_kinematics``) must run afterwards for the geoms to follow.
+        """
+        for obstacle, geom in zip(self.obstacles, self.obstacle_geoms, strict=True):
+            rotation, position = obstacle.placement(t)
+            mocap = int(self.model.body_mocapid[self.model.geom_bodyid[geom]])
+            data.mocap_pos[mocap] = position
+            mujoco.mju_mat2Quat(data.mocap_quat[mocap], np.ascontiguousarray(rotation).ravel())
+
+
+def mujoco_model(
+    robot: Robot,
+    timestep: float | None = None,
+    obstacles: Sequence[Obstacle] = (),
+    body_shapes: Sequence[tuple[str, Obstacle]] = (),
+) -> MujocoModel:
     """The MuJoCo model of ``robot`` (a URDF robot or a planar arm).
 
     Args:
@@ -107,9 +163,17 @@ def mujoco_model(robot: Robot, timestep: float | None = None) -> MujocoModel:
             :class:`~predik.robots.planar.PlanarArm`.
         timestep: MuJoCo's integration step h [s]; default MuJoCo's (2 ms), the plant sets
             its own.
+        obstacles: Obstacles to add as mocap bodies (see the module docstring), posed at
+            t = 0 in the model (:meth:`MujocoModel.place_obstacles` moves them); default none,
+            as the plant's model.
+        body_shapes: ``(link, shape)`` pairs: geoms ``predik_body_<i>`` added to the links'
+            bodies, each shape given in its link's frame (a robot's bodies as predik's scene
+            has them when they are not the URDF's own geometry, e.g. bounding capsules);
+            massless, hidden (group 3); default none.
 
     Raises:
-        InvalidInputError: MuJoCo is not installed, or the robot is of another kind.
+        InvalidInputError: MuJoCo is not installed, the robot is of another kind, or an
+            obstacle is not one of predik's shapes.
         RobotModelError: The URDF has a mimic joint that is not locked (MuJoCo's URDF
             compiler ignores mimic laws).
     """
@@ -130,6 +194,12 @@ def mujoco_model(robot: Robot, timestep: float | None = None) -> MujocoModel:
     spec.option.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
     if timestep is not None:
         spec.option.timestep = timestep
+    obstacles = tuple(obstacles)
+    for index, obstacle in enumerate(obstacles):
+        _add_obstacle(spec, f"{OBSTACLE_PREFIX}{index}", obstacle)
+    body_shapes = tuple(body_shapes)
+    for index, (link, shape) in enumerate(body_shapes):
+        _add_body_shape(spec, f"{BODY_PREFIX}{index}", link, shape)
     model = spec.compile()
     joints = [model.joint(name) for name in names]
     if model.njnt != len(names):
@@ -143,7 +213,80 @@ def mujoco_model(robot: Robot, timestep: float | None = None) -> MujocoModel:
         effort_limit=readonly(np.asarray(effort, dtype=float)),
         site=int(model.site(END_EFFECTOR_SITE).id),
         joint_names=tuple(names),
+        obstacles=obstacles,
+        obstacle_geoms=tuple(
+            int(model.geom(f"{OBSTACLE_PREFIX}{i}").id) for i in range(len(obstacles))
+        ),
+        body_geoms=tuple(int(model.geom(f"{BODY_PREFIX}{i}").id) for i in range(len(body_shapes))),
     )
+
+
+def _add_obstacle(spec: Any, name: str, obstacle: Obstacle) -> None:
+    """Obstacle ``obstacle`` as a mocap body and geom ``name``, posed at its placement at t = 0.
+
+    The body's frame is the obstacle's frame (:meth:`~predik.collision.shapes.Obstacle.placement`,
+    the frame of its coal geometry); the geom sits in it as the coal shape does
+    (:func:`_set_geom`).
+    """
+    body = spec.worldbody.add_body()
+    body.name, body.mocap = name, True
+    rotation, position = obstacle.placement(0.0)
+    body.pos = position
+    body.quat = _quaternion(rotation)
+    geom = body.add_geom()
+    geom.name, geom.rgba = name, list(OBSTACLE_RGBA)
+    _set_geom(geom, obstacle, np.eye(3), np.zeros(3))
+
+
+def _set_geom(geom: Any, shape: Obstacle, rotation: FloatArray, position: FloatArray) -> None:
+    """Make ``geom`` the shape, its frame at (rotation, position) in the geom's parent body.
+
+    A sphere, a box (MuJoCo's size: half the side lengths) and a capsule along z (size: radius
+    and half length) sit at that frame's origin, as coal's shapes do; a half-space is a plane
+    through its point with z along its normal (coal's half-space is given in the obstacle's
+    frame; MuJoCo's plane bounds the half-space z < 0 of its geom frame).
+    """
+    local_rotation: FloatArray = np.eye(3)
+    local_position: FloatArray = np.zeros(3)
+    if isinstance(shape, Sphere):
+        geom.type, geom.size = mujoco.mjtGeom.mjGEOM_SPHERE, [shape.radius, 0.0, 0.0]
+    elif isinstance(shape, Capsule):
+        half = 0.5 * float(np.linalg.norm(shape.end - shape.start))
+        geom.type, geom.size = mujoco.mjtGeom.mjGEOM_CAPSULE, [shape.radius, half, 0.0]
+    elif isinstance(shape, Box):
+        geom.type, geom.size = mujoco.mjtGeom.mjGEOM_BOX, 0.5 * np.asarray(shape.size)
+    elif isinstance(shape, HalfSpace):
+        geom.type, geom.size = mujoco.mjtGeom.mjGEOM_PLANE, [0.0, 0.0, 0.05]  # drawn infinite
+        local_rotation = rotation_onto_z(np.asarray(shape.normal))
+        local_position = np.asarray(shape.point, dtype=float)
+    else:
+        raise InvalidInputError(
+            f"MuJoCo models spheres, capsules, boxes and half-spaces, got {shape!r}"
+        )
+    rotation = np.asarray(rotation, dtype=float)
+    geom.pos = rotation @ local_position + np.asarray(position, dtype=float)
+    geom.quat = _quaternion(rotation @ local_rotation)
+
+
+def _add_body_shape(spec: Any, name: str, link: str, shape: Obstacle) -> None:
+    """``shape`` (given in link ``link``'s frame) as geom ``name`` of the link's body."""
+    if isinstance(shape, HalfSpace):
+        raise InvalidInputError(f"a robot body cannot be a half-space, got {shape!r} on {link!r}")
+    body = spec.body(link)
+    if body is None:
+        raise InvalidInputError(f"the MuJoCo model has no body {link!r} to attach {name!r} to")
+    geom = body.add_geom()
+    geom.name, geom.rgba, geom.group = name, [0.3, 0.6, 0.9, 0.3], 3  # group 3: hidden
+    geom.mass = 0.0  # kinematics only: the link's <inertial> stays its inertia
+    rotation, position = shape.placement(0.0)
+    _set_geom(geom, shape, rotation, position)
+
+
+def _quaternion(rotation: FloatArray) -> FloatArray:
+    """A rotation matrix as MuJoCo's unit quaternion (w, x, y, z)."""
+    quaternion = np.empty(4)
+    mujoco.mju_mat2Quat(quaternion, np.ascontiguousarray(rotation, dtype=float).ravel())
+    return quaternion
 
 
 # --- planar arms: a generated MJCF ------------------------------------------------------------

@@ -59,15 +59,23 @@ def _options(
 def make_local_qp(scenario: Scenario, order: int | None) -> Controller:
     """The local QP (3) (order 1) or (4) (order 2; default: the scenario's order).
 
-    At k = 1 ``rate_limit`` defaults to the scenario's ``velocity_rate_limit``.
+    At k = 1 ``rate_limit`` defaults to the scenario's ``velocity_rate_limit``. A scenario
+    with obstacles (``scenario.collision``) gives the QP its one-step distance rows, with the
+    same scene and margin as the predictive controller's distance rows
+    (:class:`~predik.controllers.local.LocalQPConfig` ``collision``; ``distance_rows`` may be
+    set in ``[options.local-qp]``).
     """
     order = scenario.order if order is None else order
     if order not in (1, 2):
         raise InvalidInputError(f"local-qp supports order 1 or 2, got {order!r}")
     config = LocalQPConfig.from_tuning(
-        scenario.tuning, order=order, rate_limit=order == 1 and scenario.velocity_rate_limit
+        scenario.tuning,
+        order=order,
+        rate_limit=order == 1 and scenario.velocity_rate_limit,
+        collision=scenario.collision,
     )
-    config = replace(config, **_options(scenario, "local-qp", LocalQPConfig, ("order",)))
+    options = _options(scenario, "local-qp", LocalQPConfig, ("order", "collision"))
+    config = replace(config, **options)
     return LocalQPController(scenario.task, scenario.bounds, config)
 
 

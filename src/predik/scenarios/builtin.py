@@ -9,11 +9,17 @@ no Pinocchio.
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 from importlib.util import find_spec
 from types import ModuleType
+from typing import cast
 
 import numpy as np
 
+from ..collision.avoidance import CollisionAvoidance
+from ..collision.bodies import PlanarLinks
+from ..collision.scene import CollisionScene
+from ..collision.shapes import Sphere, Waypoints
 from ..controllers.predictive import PredictiveConfig
 from ..controllers.tuning import Tuning
 from ..exceptions import ScenarioError
@@ -24,11 +30,19 @@ from ..tasks.paths import Circle
 from ..tasks.reference import CartesianReference
 from ..tasks.task import PositionTask
 from ..tasks.timing import Trapezoidal
+from ..timegrid import TimeGrid
 from .scenario import Scenario
 
 # The built-ins that need an optional extra, the extra, and the module that tells it is installed.
-_NEEDS_EXTRA = {"panda-circle": "robots", "ur5-line": "robots", "panda-teleop": "robots"}
-_EXTRA_MODULE = {"robots": "pinocchio"}
+_NEEDS_EXTRA = {
+    "planar4-obstacle": "collision",
+    "planar4-crossing": "collision",
+    "panda-circle": "robots",
+    "panda-obstacle": "robots",
+    "ur5-line": "robots",
+    "panda-teleop": "robots",
+}
+_EXTRA_MODULE = {"robots": "pinocchio", "collision": "coal"}
 
 
 def register_scenario(name: str, description: str, factory: Callable[[], Scenario]) -> None:
@@ -114,6 +128,66 @@ def paper_planar4() -> Scenario:
     )
 
 
+OBSTACLE_MARGIN = 0.02
+"""d_margin of the built-ins with obstacles [m]."""
+OBSTACLE_REACH = 0.15
+"""The broad phase of the planar built-ins with obstacles [m]: pairs farther apart get no row
+(the margin plus 13 cm, more than the arm's plan moves a link between two cycles)."""
+PLANAR_LINK_RADIUS = 0.05
+"""Radius of the planar arm's link capsules in the built-ins with obstacles [m]."""
+
+
+def planar4_obstacle() -> Scenario:
+    """The paper's arm and circle with a disc in the way of its elbow, not of its end effector.
+
+    The disc (centre (−1.6, 0.2) m, radius 0.1 m) lies where link 2 passes on the paper's run:
+    the predictive controller without distance rows drives the link 3.7 cm into it while the
+    end effector stays 0.9 m away. The links are capsules of radius 5 cm; the margin is 2 cm.
+    Table 1's grid with the viable tail (every cycle nominal on the paper's task, docs/design.md,
+    "The viable tail"), two distance rows per control instant.
+    """
+    scenario = paper_planar4()
+    links = PlanarLinks(cast(PlanarArm, scenario.robot), PLANAR_LINK_RADIUS)
+    disc = Sphere(np.array([-1.6, 0.2]), 0.1, name="disc")
+    scene = CollisionScene(links, [disc], self_collision=False, reach=OBSTACLE_REACH)
+    return replace(
+        scenario,
+        name="planar4-obstacle",
+        description="the paper's arm and circle, a disc in the way of link 2",
+        predictive=replace(scenario.predictive, grid=TimeGrid.table1(1e-3, tail="viable")),
+        paper_claims=False,
+        collision=CollisionAvoidance(scene, OBSTACLE_MARGIN, pairs_per_instant=2),
+    )
+
+
+def planar4_crossing() -> Scenario:
+    """The paper's arm and circle with a disc that stands on the path, then leaves.
+
+    The disc (radius 0.1 m) stands on the circle 30° ahead of the start, where the end
+    effector would pass at 0.36 s, until 1.2 s, then moves 0.5 m radially outward by 1.5 s
+    (:class:`~predik.collision.shapes.Waypoints`). The end effector cannot leave its path, so
+    the task must wait: the controller slows it down along the path (task scaling, docs/design.md
+    "Fallbacks") and resumes once the disc has gone. The run lasts 4 s, the task's 3 s plus
+    the wait. Otherwise as ``planar4-obstacle``; the rows read the disc where it will be at each
+    control instant.
+    """
+    scenario = planar4_obstacle()
+    angle = np.pi / 6
+    on_path = np.array([np.cos(angle), 2.0 + np.sin(angle)])
+    away = on_path + 0.5 * np.array([np.cos(angle), np.sin(angle)])
+    motion = Waypoints(np.array([0.0, 1.2, 1.5]), np.array([on_path, on_path, away]))
+    disc = Sphere(on_path, 0.1, motion=motion, name="disc")
+    links = PlanarLinks(cast(PlanarArm, scenario.robot), PLANAR_LINK_RADIUS)
+    scene = CollisionScene(links, [disc], self_collision=False, reach=OBSTACLE_REACH)
+    return replace(
+        scenario,
+        name="planar4-crossing",
+        description="the paper's arm and circle, a disc on the path that leaves after 1.2 s",
+        collision=CollisionAvoidance(scene, OBSTACLE_MARGIN, pairs_per_instant=2),
+        duration=4.0,
+    )
+
+
 def _robots_module(name: str) -> ModuleType:
     """:mod:`predik.scenarios.robots`, imported on first use (it imports Pinocchio).
 
@@ -132,6 +206,12 @@ def _robots_module(name: str) -> ModuleType:
 def panda_circle() -> Scenario:
     """Franka Panda, circle in a vertical plane: :func:`predik.scenarios.robots.panda_circle`."""
     scenario: Scenario = _robots_module("panda-circle").panda_circle()
+    return scenario
+
+
+def panda_obstacle() -> Scenario:
+    """The Panda's circle, a ball by the forearm: :func:`predik.scenarios.robots.panda_obstacle`."""
+    scenario: Scenario = _robots_module("panda-obstacle").panda_obstacle()
     return scenario
 
 
@@ -155,9 +235,21 @@ _BUILTINS: dict[str, tuple[str, Callable[[], Scenario]]] = {
         "the paper's Section 4: 4-link planar arm, circle r = 1 m in 3 s, Tables 1-2",
         paper_planar4,
     ),
+    "planar4-obstacle": (
+        "the paper's arm and circle with a disc in the way of link 2 (distance rows)",
+        planar4_obstacle,
+    ),
+    "planar4-crossing": (
+        "the paper's arm and circle, a disc on the path that leaves after 1.2 s (the task waits)",
+        planar4_crossing,
+    ),
     "panda-circle": (
         "Franka Panda (7 joints): circle r = 0.15 m in a vertical plane, orientation fixed, k = 2",
         panda_circle,
+    ),
+    "panda-obstacle": (
+        "Franka Panda's circle with a ball in the way of the forearm (distance rows)",
+        panda_obstacle,
     ),
     "ur5-line": (
         "UR5 (6 joints): straight line of 0.36 m, position only (redundant by 3), k = 2",

@@ -46,12 +46,14 @@ from ..validation import (
     as_number,
     as_table,
     as_text,
+    check_keys,
     located,
 )
 from .baselines import OPTION_KINDS as _OPTION_KINDS
 from .baselines import check_options
 from .builtin import builtin_scenarios, get_builtin
 from .lazy import names, resolve
+from .obstacles import build_collision
 from .posture import resolve_reference, resolve_weight
 from .scenario import _REGISTERED_CONTROLLERS, Scenario, assumed_bounds
 
@@ -68,9 +70,10 @@ TaskBuilder = Callable[[Table, Robot], Task]
 _REGISTERED_ROBOT_TYPES: dict[str, RobotBuilder] = {}
 _REGISTERED_TASK_TYPES: dict[str, TaskBuilder] = {}
 
-_SECTIONS = (
+SECTIONS: tuple[str, ...] = (
     "name",
     "description",
+    "duration",
     "paper_claims",
     "robot",
     "task",
@@ -79,7 +82,10 @@ _SECTIONS = (
     "controller",
     "options",
     "plant",
+    "obstacles",
+    "collision",
 )
+"""The top-level keys and tables of a scenario file (docs/scenarios.md)."""
 
 
 def register_robot_type(name: str, builder: RobotBuilder) -> None:
@@ -100,15 +106,6 @@ def register_task_type(name: str, builder: TaskBuilder) -> None:
         builder: Called with the ``[task]`` table without its ``type`` key, and the robot.
     """
     _REGISTERED_TASK_TYPES[name] = builder
-
-
-def check_keys(table: Mapping[str, Any], allowed: tuple[str, ...], where: str) -> None:
-    """Raise :class:`ScenarioError` naming the first key of ``table`` not in ``allowed``."""
-    for key in table:
-        if key not in allowed:
-            raise ScenarioError(
-                f"unknown key {key!r} in {where}; allowed keys: {', '.join(allowed)}"
-            )
 
 
 def require(table: Mapping[str, Any], key: str, where: str) -> Any:
@@ -264,7 +261,7 @@ def scenario_from_dict(
     Every key and value is checked here, those of ``[options.*]`` and ``solver_settings``
     included, so that a file that loads runs with every controller kind.
     """
-    check_keys(data, _SECTIONS, "the scenario file")
+    check_keys(data, SECTIONS, "the scenario file")
     top = "the scenario file's"
     try:
         robot_table = dict(_table(data, "robot", required=True))
@@ -305,6 +302,13 @@ def scenario_from_dict(
             velocity_rate_limit=rate_limit,
             paper_claims=flag(data, "paper_claims", top, False),
             assumed_bounds=assumed_bounds(robot, bounds, given),
+            duration=number(data, "duration", top) if "duration" in data else None,
+        )
+        scenario.collision = build_collision(
+            data.get("obstacles"),
+            _table(data, "collision"),
+            robot,
+            None if base_dir is None else FilePath(base_dir),
         )
         if "plant" in data:  # plant = "mujoco", or a [plant] table with noise and delay
             with located("[plant]"):

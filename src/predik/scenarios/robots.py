@@ -13,12 +13,16 @@ This module imports Pinocchio, so the tables that name its functions import it o
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path as FilePath
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import pinocchio as pin
 
+from ..collision.avoidance import CollisionAvoidance
+from ..collision.scene import CollisionScene
+from ..collision.shapes import Sphere
 from ..controllers.base import Controller
 from ..controllers.pink_ik import PinkController
 from ..controllers.predictive import PredictiveConfig
@@ -40,8 +44,9 @@ from ..tasks.reference import CartesianReference
 from ..tasks.task import PositionTask, Task, check_initial_error
 from ..tasks.timing import Trapezoidal
 from ..timegrid import TimeGrid
-from ..validation import FloatArray, as_float_array
-from .loader import build_path, build_timing, check_keys, path_keys, text
+from ..validation import FloatArray, as_float_array, check_keys
+from .builtin import OBSTACLE_MARGIN
+from .loader import build_path, build_timing, path_keys, text
 from .posture import posture_weights
 from .scenario import Scenario, assumed_bounds
 
@@ -96,6 +101,51 @@ def panda_circle() -> Scenario:
         ),
         velocity_rate_limit=True,
         assumed_bounds=assumed_bounds(robot, robot.bounds),
+    )
+
+
+PANDA_OBSTACLE = Sphere(np.array([0.115, 0.288, 0.537]), 0.05, name="ball")
+"""The ball of ``panda-obstacle``: beside the forearm where it passes 2.86 s into the circle."""
+PANDA_OBSTACLE_REACH = 0.08
+"""The broad phase of ``panda-obstacle`` [m]: the margin plus 6 cm (the ball is 14 cm from the
+arm at the start, so the first cycles need no distance evaluation)."""
+
+
+def panda_obstacle() -> Scenario:
+    """``panda-circle`` with a ball in the way of the forearm.
+
+    The ball (radius 5 cm) lies where the forearm (``panda_link5``) passes 2.86 s into the
+    circle: without distance rows the predictive controller drives the forearm 1.9 cm into it
+    (k = 1 and 2), while the hand and fingers stay 11 cm away; at the start it is 14 cm from
+    the arm. The bodies are bounding capsules of the URDF's collision meshes, one per link
+    (:class:`~predik.collision.urdf.UrdfBodies` with ``shapes="capsules"``: the closed-form
+    distances), which contain the meshes, so the meshes keep at least the capsules' clearance;
+    margin 2 cm. The elbow can swivel out of the way (the pose task leaves one degree of
+    redundancy), within the joints' bounds. Self-collision is not checked here: the capsules
+    of links 2 and 5 come within 1.3 cm of each other on this circle (the meshes 7.5 cm), so
+    on capsules the margin would stop the circle; self pairs on the meshes are
+    ``UrdfBodies(robot)`` with coal, exact but slower (docs/obstacles.md).
+
+    Two settings differ from ``panda-circle``, both because the rows switch on fast near the
+    ball: the grid has 10 input steps ending at T, 2T, 4T, … 512T (:meth:`TimeGrid.doubling`;
+    on the four-step grid the plan's 7 ms second step changes its velocity at a step boundary
+    faster than the next cycle may, and 128 cycles near the ball at k = 1, 22 at k = 2,
+    needed their state bounds relaxed), and ``rate_limit`` bounds the jerk at k = 2 (the
+    datasheet's).
+    """
+    from ..collision.urdf import UrdfBodies
+
+    scenario = panda_circle()
+    grid = TimeGrid.doubling(1e-3, tail="viable")
+    bodies = UrdfBodies(cast(PinocchioRobot, scenario.robot), shapes="capsules")
+    reach = PANDA_OBSTACLE_REACH
+    scene = CollisionScene(bodies, [PANDA_OBSTACLE], self_collision=False, reach=reach)
+    return replace(
+        scenario,
+        name="panda-obstacle",
+        description="Franka Panda's circle with a ball in the way of the forearm",
+        predictive=replace(scenario.predictive, grid=grid, rate_limit=True),
+        collision=CollisionAvoidance(scene, OBSTACLE_MARGIN, pairs_per_instant=2),
     )
 
 
@@ -304,7 +354,11 @@ _IK_RESTARTS = 20  # further starts of the start pose's inverse kinematics after
 
 
 def make_pink(scenario: Scenario, order: int | None) -> Controller:
-    """The pink baseline, at velocity level (``order`` must be 1 or None)."""
+    """The pink baseline, at velocity level (``order`` must be 1 or None).
+
+    With ``scenario.collision``, pink's ``SelfCollisionBarrier`` on its obstacles, bodies,
+    self-collision pairs and margin (:mod:`predik.controllers.pink_ik`).
+    """
     if order not in (None, 1):
         raise InvalidInputError(f"pink is a velocity-level method: order must be 1, got {order!r}")
     if not isinstance(scenario.robot, PinocchioRobot):
@@ -324,6 +378,7 @@ def make_pink(scenario: Scenario, order: int | None) -> Controller:
         posture=posture,
         start_tolerance=tuning.start_tolerance,
         acceleration_limit=scenario.velocity_rate_limit,
+        collision=scenario.collision,  # its barrier on the same pairs and margin as predik's
     )
 
 

@@ -15,16 +15,18 @@ from typing import Any
 
 import numpy as np
 
+from ..collision.avoidance import CollisionAvoidance
 from ..controllers.base import Controller
 from ..controllers.predictive import SHARED_FIELDS, PredictiveConfig, PredictiveController
 from ..controllers.tuning import Tuning
+from ..cycle.distance import DistanceRows
 from ..exceptions import InvalidInputError
 from ..limits.bounds import DERIVATIVE_NAMES, JointBounds
 from ..robots.base import Robot, joint_names, joint_types, joint_unit
 from ..simulation.metrics import AssumedBound
 from ..simulation.physics import PlantOptions
 from ..tasks.task import Task
-from ..validation import FloatArray, as_float_array, as_order
+from ..validation import FloatArray, as_float_array, as_order, as_positive_float
 from .baselines import make_local_qp, make_pinv
 from .lazy import names, resolve
 
@@ -104,6 +106,12 @@ class Scenario:
             controller at k = 3 and pink).
         plant: The plant that executes the commands (a file's ``plant``; ``--plant`` on the
             command line overrides it): the exact integrator by default.
+        collision: Obstacles (and self-collision) to keep clear of, with the margin: the
+            predictive controller gets distance rows (:class:`~predik.cycle.distance.DistanceRows`),
+            the peers their own collision limits, and every run's metrics its
+            ``clearance_min``; None: empty space.
+        duration: Simulated time of a run [s] (a file's ``duration``); None: the task's. Longer
+            than the task where the task may have to wait (an obstacle on the path).
     """
 
     name: str
@@ -120,6 +128,8 @@ class Scenario:
     assumed_bounds: tuple[AssumedBound, ...] = ()
     comparison_runs: tuple[tuple[str, int], ...] | None = None
     plant: PlantOptions = field(default_factory=PlantOptions)
+    collision: CollisionAvoidance | None = None
+    duration: float | None = None
 
     def __post_init__(self) -> None:
         if self.predictive.grid.sample_time != self.tuning.sample_time:
@@ -135,6 +145,16 @@ class Scenario:
                     "PredictiveConfig.from_tuning(tuning, ...)"
                 )
         self.q0 = as_float_array("q0", self.q0, (self.bounds.n_joints,))
+        if self.duration is not None:
+            self.duration = as_positive_float("duration", self.duration)
+        if (
+            self.collision is not None
+            and self.collision.scene.bodies.n_joints != self.robot.n_joints
+        ):
+            raise InvalidInputError(
+                f"the collision bodies have {self.collision.scene.bodies.n_joints} joints but the "
+                f"robot has {self.robot.n_joints}"
+            )
         if self.robot.n_joints != self.bounds.n_joints:
             raise InvalidInputError(
                 f"the robot has {self.robot.n_joints} joints but the bounds have "
@@ -145,6 +165,11 @@ class Scenario:
     def sample_time(self) -> float:
         """Control period T [s]."""
         return self.tuning.sample_time
+
+    @property
+    def run_duration(self) -> float:
+        """Simulated time of a run [s]: :attr:`duration`, else the task's."""
+        return self.task.duration if self.duration is None else self.duration
 
     @property
     def order(self) -> int:
@@ -255,7 +280,23 @@ def make_predictive(scenario: Scenario, order: int | None) -> Controller:
     config = replace(scenario.predictive, order=order)
     if order == 1 and scenario.velocity_rate_limit:
         config = replace(config, rate_limit=True)
+    avoidance = scenario.collision
+    if avoidance is not None:
+        rows = DistanceRows(
+            avoidance.scene, avoidance.margin, avoidance.pairs_per_instant, avoidance.instants
+        )
+        config = replace(config, constraints=(*config.constraints, rows))
     return PredictiveController(scenario.task, scenario.bounds, config)
+
+
+def make_predictive_ignoring_obstacles(scenario: Scenario, order: int | None) -> Controller:
+    """The predictive controller of the scenario without its distance rows.
+
+    The same controller as ``predictive`` in every other respect: what the rows change.
+    """
+    controller = make_predictive(replace(scenario, collision=None), order)
+    controller.name = "predictive-ignoring-obstacles"
+    return controller
 
 
 def _has_urdf_robot(scenario: Scenario) -> bool:
@@ -275,6 +316,7 @@ def _has_urdf_robot_and_mink(scenario: Scenario) -> bool:
 # use (predik.scenarios.lazy); controller_kinds() lists the latter when Pinocchio is installed.
 _CONTROLLERS: dict[str, ControllerFactory | str] = {
     "predictive": make_predictive,
+    "predictive-ignoring-obstacles": make_predictive_ignoring_obstacles,
     "local-qp": make_local_qp,
     "pinv": make_pinv,
     "pink": "predik.scenarios.robots:make_pink",

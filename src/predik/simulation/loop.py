@@ -12,12 +12,13 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 from numpy.typing import ArrayLike
 
+from ..collision.avoidance import CollisionAvoidance
 from ..controllers.base import Controller
 from ..cycle.ladder import Level
 from ..exceptions import InvalidInputError
 from ..validation import FloatArray, as_float_array, as_positive_float
 from .log import RunLog
-from .metrics import AssumedBound, RunMetrics, compute_metrics
+from .metrics import AssumedBound, RunMetrics, collision_metrics, compute_metrics
 from .physics import PhysicsRobot
 from .plant import IntegratorPlant
 from .realtime import JointCommand, Pacer, RobotInterface, SimulatedRobot
@@ -103,6 +104,7 @@ def simulate(
     assumed_bounds: Sequence[AssumedBound] = (),
     robot: RobotInterface | None = None,
     realtime: bool = False,
+    collision: CollisionAvoidance | None = None,
 ) -> RunResult:
     """Run ``controller`` in closed loop from ξ0 for ``duration`` seconds.
 
@@ -131,6 +133,10 @@ def simulate(
         realtime: Pace the loop at the sample rate on the wall clock
             (:class:`~predik.simulation.realtime.Pacer`) and add ``realtime`` (deadline misses,
             latency) to the metrics.
+        collision: The scenario's obstacles and margin (:attr:`Scenario.collision
+            <predik.scenarios.Scenario.collision>`): the metrics get the run's clearance
+            (``clearance_min`` and its pair and time), whether or not the controller avoids
+            them.
 
     Returns:
         The log and metrics. A ``KeyboardInterrupt`` ends the run early: the cycles run so far
@@ -237,6 +243,7 @@ def simulate(
         else as_float_array("range_reference", range_reference, (n,)),
         assumed_bounds=assumed_bounds,
         plant=None if physics is None else physics.plant_metrics(),
+        collision=None if collision is None else collision_metrics(log, collision),
     )
     if pacer is not None:
         metrics["realtime"] = pacer.stats(log.cycles_done)

@@ -23,6 +23,7 @@ from typing import Annotated, Any, TypedDict, get_args, get_origin, get_type_hin
 
 import numpy as np
 
+from ..collision.avoidance import CollisionAvoidance
 from ..cycle.ladder import Level
 from ..limits.bounds import DERIVATIVE_NAMES, JointBounds
 from ..tasks.task import Task
@@ -273,8 +274,32 @@ class PlantMetrics(TypedDict, total=False):
     ]
 
 
+class CollisionMetrics(TypedDict, total=False):
+    """The keys of runs on scenarios with obstacles (see :class:`RunMetrics`)."""
+
+    clearance_min: Annotated[
+        float,
+        Doc(
+            "Smallest distance over the run between any checked pair (robot body and "
+            "obstacle, or two robot bodies), at every sample [m]; negative: they overlapped."
+        ),
+    ]
+    clearance_margin: Annotated[
+        float, Doc("The scenario's collision margin: the distance to keep [m].")
+    ]
+    clearance_pair: Annotated[
+        str, Doc("The pair at the smallest distance (e.g. 'link 2 – sphere 1').")
+    ]
+    clearance_time_s: Annotated[float, Doc("When the smallest distance occurred [s].")]
+
+
 class _OptionalMetrics(
-    _OrientationMetrics, _RealtimeMetrics, _StreamingMetrics, PlantMetrics, total=False
+    _OrientationMetrics,
+    _RealtimeMetrics,
+    _StreamingMetrics,
+    PlantMetrics,
+    CollisionMetrics,
+    total=False,
 ):
     """The keys only some runs have."""
 
@@ -288,7 +313,8 @@ class RunMetrics(_RequiredMetrics, _OptionalMetrics):
     ``target_error_max`` and ``target_error_rms``, which only streaming tasks have, and
     ``violation["jerk"]``, present when a jerk bound is, and ``torque_peak_ratio`` and
     ``command_tracking_error_max``, which only runs on a physics plant have (``plant`` is
-    always computed, optional in the schema for files written before it). Field meanings and
+    always computed, optional in the schema for files written before it), and the
+    ``clearance_*`` keys, which only runs among obstacles have. Field meanings and
     units are in the annotations and in :data:`METRICS_SCHEMA`.
     """
 
@@ -380,6 +406,17 @@ def plant_metrics(
     )
 
 
+def collision_metrics(log: RunLog, avoidance: CollisionAvoidance) -> CollisionMetrics:
+    """``clearance_*`` of a run: the closest approach of any checked pair, at every sample."""
+    found = avoidance.clearance(log.positions, log.time[: len(log.positions)])
+    return CollisionMetrics(
+        clearance_min=found.distance,
+        clearance_margin=float(avoidance.margin),
+        clearance_pair=found.pair,
+        clearance_time_s=found.time,
+    )
+
+
 def latency_stats(values: FloatArray) -> Latency:
     """Median, 99th percentile and largest of per-cycle times [s] (NaN when there are none)."""
     if values.size == 0:
@@ -410,6 +447,7 @@ def compute_metrics(
     range_reference: FloatArray | None = None,
     assumed_bounds: Sequence[AssumedBound] = (),
     plant: PlantMetrics | None = None,
+    collision: CollisionMetrics | None = None,
 ) -> RunMetrics:
     """The metrics of docs/design.md, "Metrics" (plus a few diagnostics) of a run, JSON-ready.
 
@@ -429,6 +467,7 @@ def compute_metrics(
         assumed_bounds: The bounds of ``bounds`` that were assumed (a scenario's
             ``assumed_bounds``), copied into the metrics.
         plant: The physics plant's metrics (:func:`plant_metrics`); None: the integrator's.
+        collision: The clearance of a run among obstacles (:func:`collision_metrics`).
     """
     profiles = joint_profiles(log)
     position_error, orientation_error = task.error_norms(log.positions, log.task_time)
@@ -477,6 +516,7 @@ def compute_metrics(
         "saturated_cycles": saturated_cycles(log, bounds),
         "assumed_bounds": [AssumedBound(**entry) for entry in assumed_bounds],
         **(plant or PlantMetrics(plant="integrator")),
+        **(collision or {}),
     }
 
     return metrics
@@ -620,6 +660,16 @@ def _orientation(m: RunMetrics) -> str:
     return _g(m["orientation_error_max"]) if "orientation_error_max" in m else "–"
 
 
+def _any_clearance(runs: list[RunMetrics]) -> bool:
+    return any("clearance_min" in m for m in runs)
+
+
+def _clearance(m: RunMetrics) -> str:
+    if "clearance_min" not in m:
+        return "–"
+    return f"{m['clearance_min']:.4f} / {m['clearance_margin']:g}"
+
+
 def _any_physics(runs: list[RunMetrics]) -> bool:
     return any("torque_peak_ratio" in m for m in runs)
 
@@ -678,6 +728,7 @@ TABLE_COLUMNS: tuple[Column, ...] = (
     Column("control rms", lambda m: _g(m["control_rms"])),
     Column("saturated cycles", lambda m: str(m["saturated_cycles"])),
     Column("fallback cycles by level", _levels, breaks=", "),
+    Column("clearance min / margin [m]", _clearance, _any_clearance),
     Column("cycle median / p99 [µs]", _cycle_time),
     Column("peak |τ| / τ_max", lambda m: _plant_cell(m, "torque_peak_ratio"), _any_physics),
     Column(

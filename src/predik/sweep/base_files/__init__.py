@@ -1,0 +1,1 @@
+"""The built-in scenarios as scenario files: the bases a study varies (``base = NAME``)."""

@@ -1,0 +1,1 @@
+"""The built-in studies (``predik sweep NAME``), one TOML file each."""
