@@ -105,6 +105,33 @@ def test_arm_figure_draws_the_arm_at_its_joints(scenario):
     plt.close(fig)
 
 
+def test_arm_figure_draws_planar_obstacles_where_they_are(scenario):
+    """A disc as a circle of its centre and radius, a capsule as a stadium, a wall as its
+    boundary line x = -2.2 (in view)."""
+    from matplotlib.patches import Circle, Polygon
+
+    from predik.collision import Capsule, HalfSpace, Sphere
+
+    obstacles = [
+        Sphere(np.array([-1.6, 0.2]), 0.1, name="disc"),
+        Capsule(np.array([0.5, 0.5]), np.array([1.5, 0.5]), 0.05, name="bar"),
+        HalfSpace(np.array([1.0, 0.0]), np.array([-2.2, 0.0]), name="wall"),
+    ]
+    log = fake_log(scenario, 1, 5)
+    fig, ax = arm_figure(scenario.robot, log, scenario.task, obstacles=obstacles)
+    (disc,) = [p for p in ax.patches if p.get_label() == "disc"]
+    assert isinstance(disc, Circle)
+    np.testing.assert_allclose(disc.center, [-1.6, 0.2])
+    assert disc.radius == pytest.approx(0.1)
+    (bar,) = [p for p in ax.patches if p.get_label() == "bar"]
+    assert isinstance(bar, Polygon)
+    np.testing.assert_allclose(np.sort(bar.get_xy()[:4, 1]), [0.45, 0.45, 0.55, 0.55])
+    (wall,) = [line for line in ax.get_lines() if line.get_label() == "wall"]
+    np.testing.assert_allclose(wall.get_xdata(), -2.2)
+    assert ax.get_xlim()[0] <= -2.2
+    plt.close(fig)
+
+
 def test_errors_name_the_parameter(scenario):
     with pytest.raises(InvalidInputError, match="runs must contain at least one run"):
         profile_comparison_figure([], scenario.bounds, 1)

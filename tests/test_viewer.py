@@ -18,6 +18,7 @@ pytest.importorskip("meshcat", reason="the viewer needs the [viewer] extra (mesh
 
 import umsgpack
 
+from predik import get_builtin, load_scenario
 from predik.cli.main import main
 from predik.scenarios.builtin import paper_planar4
 from predik.simulation.log import RunLog
@@ -323,3 +324,54 @@ def test_chromium_draws_the_panda_meshes(tmp_path):
     assert changed.sum() > 5000, changed.sum()
     bright = (shown.min(axis=-1) > 0.75) & ~(empty.min(axis=-1) > 0.75)
     assert bright.sum() > 1000, bright.sum()
+
+
+def test_the_scenario_s_obstacles_are_drawn_and_a_moving_one_follows_its_trajectory():
+    """planar4-crossing: the disc is drawn, and its animation's keyframes put its centre where
+    its waypoints say at those times (on the path until 1.2 s, then moving out)."""
+    pytest.importorskip("coal")
+    spec = get_builtin("planar4-crossing")
+    log = simulate(spec.make_controller("predictive", 2), spec.initial_state(2), 1.6).log
+    page = build_page(spec, [RunView("r", log)])
+    commands = [umsgpack.unpackb(base64.b64decode(c)) for c in _block(page, "predik-scene")]
+    assert any(
+        c["type"] == "set_object" and c["path"] == "/predik/obstacles/disc" for c in commands
+    )
+    (animation,) = [c for c in commands if c["type"] == "set_animation"]
+    clips = {entry["path"]: entry["clip"] for entry in animation["animations"]}
+    (track,) = [t for t in clips["/predik/obstacles/disc"]["tracks"] if t["name"] == ".position"]
+    frames = np.array([int(key["time"]) for key in track["keys"]])
+    positions = np.array([key["value"] for key in track["keys"]])
+    disc = spec.collision.scene.obstacles[0]
+    expected = np.array([disc.motion.at(t) for t in frames * spec.sample_time])
+    np.testing.assert_allclose(positions, expected, atol=1e-12)
+    assert np.ptp(positions[:, 0]) > 0.3  # it moved (0.43 m outward by 1.5 s)
+
+
+def test_every_obstacle_type_of_a_file_is_drawn():
+    """The example file's disc, wall (a thin square) and ball; a capsule as a cylinder and two
+    spheres."""
+    pytest.importorskip("coal")
+    from predik.collision import Capsule
+    from predik.viewer import scenario_obstacles
+
+    spec = load_scenario(Path(__file__).parents[1] / "examples/scenarios/planar4_obstacles.toml")
+    drawn = {shape.name: shape for shape in scenario_obstacles(spec)}
+    assert set(drawn) == {"disc", "wall", "ball"}
+    assert drawn["wall"].kind == "box"
+    np.testing.assert_allclose(drawn["wall"].pose[:3, 2], [1.0, 0.0, 0.0], atol=1e-12)  # normal
+    scene = dataclasses.replace(
+        spec.collision.scene, obstacles=[Capsule([0.0, 1.0], [1.0, 1.0], 0.05, name="bar")]
+    )
+    capsule = dataclasses.replace(spec, collision=dataclasses.replace(spec.collision, scene=scene))
+    parts = {shape.name: shape for shape in scenario_obstacles(capsule)}
+    assert set(parts) == {"bar/axis", "bar/start", "bar/end"}
+    np.testing.assert_allclose(parts["bar/start"].pose[:3, 3], [0.0, 1.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(parts["bar/end"].pose[:3, 3], [1.0, 1.0, 0.0], atol=1e-12)
+    # MeshCat's cylinder runs along its frame's y axis: that axis is the capsule's, along x
+    np.testing.assert_allclose(np.abs(parts["bar/axis"].pose[:3, 1]), [1.0, 0.0, 0.0], atol=1e-12)
+    log = simulate(capsule.make_controller("predictive", 2), capsule.initial_state(2), 0.02).log
+    page = build_page(capsule, [RunView("r", log)])
+    commands = [umsgpack.unpackb(base64.b64decode(c)) for c in _block(page, "predik-scene")]
+    drawn_paths = {c["path"] for c in commands if c["type"] == "set_object"}
+    assert {"/predik/obstacles/bar/axis", "/predik/obstacles/bar/start"} <= drawn_paths

@@ -450,7 +450,8 @@ def _figure(draw: Callable[[], Any]) -> Callable[[Path], None]:
 def _arm_figure(spec: Scenario, run: ComparisonRun, title: str) -> Any:
     from .plots.arm import arm_figure
 
-    return arm_figure(spec.robot, run.result.log, spec.task, title=title)[0]
+    obstacles = () if spec.collision is None else spec.collision.scene.obstacles
+    return arm_figure(spec.robot, run.result.log, spec.task, title=title, obstacles=obstacles)[0]
 
 
 def _profiles(

@@ -12,11 +12,13 @@ seen face-on collapses onto a line (the Panda of ``panda-circle`` does in the pa
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import matplotlib
 import numpy as np
 
+from ..collision.shapes import Box, Capsule, HalfSpace, Obstacle, Sphere
 from ..exceptions import InvalidInputError
 from ..simulation.log import RunLog
 from ..tasks.reference import CartesianReference
@@ -36,6 +38,7 @@ def arm_figure(
     task: Task,
     instants: int = 7,
     title: str = "",
+    obstacles: Sequence[Obstacle] = (),
 ) -> tuple[Any, Any]:
     """Desired path, executed end-effector path and the arm at ``instants`` times.
 
@@ -59,6 +62,9 @@ def arm_figure(
             desired path.
         instants: Number of configurations drawn (at least 1).
         title: Figure title.
+        obstacles: Drawn in a planar view (translucent red, where they are at the start):
+            spheres as discs, capsules as stadiums, boxes as rectangles, half-spaces as their
+            boundary line; not in the 3-D views.
 
     Returns:
         ``(fig, ax)``: ``ax`` the planar view or, for a 3-D robot, the path-plane view (the
@@ -80,6 +86,15 @@ def arm_figure(
         fig = new_figure((8.6, 6.2))
         ax = fig.subplots()
         _draw_view(ax, np.eye(2), desired, executed, frames, times, np.zeros(2))
+        # Shapes first (the view grows to hold them), then the planes' lines within that view.
+        planes = [o for o in obstacles if isinstance(o, HalfSpace)]
+        for obstacle in [o for o in obstacles if not isinstance(o, HalfSpace)]:
+            _draw_planar_obstacle(ax, obstacle)
+        for plane in planes:  # the view reaches each plane's point
+            ax.update_datalim([(plane.point + plane.placement(0.0)[1])[:2]])
+        ax.autoscale_view()
+        for obstacle in planes:
+            _draw_planar_obstacle(ax, obstacle)
         ax.set_aspect("equal")
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
@@ -235,6 +250,40 @@ def _draw_view(
         ax.plot([origin[0]], [origin[1]], "ks", ms=9, label="base")
     ax.ticklabel_format(useOffset=False)
     ax.grid(alpha=0.3)
+
+
+def _draw_planar_obstacle(ax: Any, obstacle: Obstacle) -> None:
+    """One obstacle in the x-y plane, at its place at t = 0 (a moving one starts there)."""
+    from matplotlib.patches import Circle, Polygon
+
+    style = {"color": "tab:red", "alpha": 0.35, "lw": 0, "zorder": 1}
+    rotation, position = obstacle.placement(0.0)
+    label = obstacle.name or type(obstacle).__name__.lower()
+    if isinstance(obstacle, Sphere):
+        ax.add_patch(Circle(tuple(position[:2]), obstacle.radius, label=label, **style))
+    elif isinstance(obstacle, Capsule):
+        half = 0.5 * float(np.linalg.norm(obstacle.end - obstacle.start)) * rotation[:, 2]
+        start, end = position - half, position + half  # its frame: z along the axis, centred
+        axis = (end - start)[:2]
+        side = np.array([-axis[1], axis[0]]) / np.linalg.norm(axis) * obstacle.radius
+        corners = [start[:2] + side, end[:2] + side, end[:2] - side, start[:2] - side]
+        ax.add_patch(Polygon(corners, closed=True, label=label, **style))
+        for point in (start, end):
+            ax.add_patch(Circle(tuple(point[:2]), obstacle.radius, **style))
+    elif isinstance(obstacle, Box):
+        half = 0.5 * np.asarray(obstacle.size)
+        signs = np.array([[1, 1, 0], [-1, 1, 0], [-1, -1, 0], [1, -1, 0]])
+        corners = (signs * half) @ rotation.T + position
+        ax.add_patch(Polygon(corners[:, :2], closed=True, label=label, **style))
+    elif isinstance(obstacle, HalfSpace):
+        normal = np.asarray(obstacle.normal)[:2]
+        along = np.array([-normal[1], normal[0]])
+        point = (obstacle.point + position)[:2]
+        line = np.array([point - 10.0 * along, point + 10.0 * along])
+        limits = ax.get_xlim(), ax.get_ylim()
+        ax.plot(line[:, 0], line[:, 1], color="tab:red", lw=2.0, alpha=0.6, label=label)
+        ax.set_xlim(*limits[0])
+        ax.set_ylim(*limits[1])
 
 
 def _axis_label(axis: FloatArray) -> str:

@@ -31,6 +31,11 @@ from typing import Any
 
 import numpy as np
 
+from ..collision.shapes import Box as CollisionBox
+from ..collision.shapes import Capsule as CollisionCapsule
+from ..collision.shapes import HalfSpace, rotation_onto_z
+from ..collision.shapes import Obstacle as CollisionObstacle
+from ..collision.shapes import Sphere as CollisionSphere
 from ..cycle.ladder import Level
 from ..exceptions import InvalidInputError
 from ..robots.base import Robot
@@ -55,13 +60,13 @@ ROOT = "predik"
 class Obstacle:
     """A fixed shape of the scene, drawn translucent red.
 
-    The entry point for scenarios with obstacles: predik's have none yet;
-    :func:`scenario_obstacles` reads them.
+    A scenario's obstacles are drawn by :func:`scenario_obstacles`; ``build_page`` also takes
+    shapes of one's own.
 
     Attributes:
         name: Its name in the scene tree.
         kind: ``"box"`` (``size`` = side lengths [m], 3 values), ``"sphere"`` (radius [m])
-            or ``"cylinder"`` (``[height, radius]`` [m], along the pose's z axis).
+            or ``"cylinder"`` (``[height, radius]`` [m], along the pose's y axis, MeshCat's).
         size: See ``kind``.
         pose: World pose of its centre, ``(4, 4)``.
     """
@@ -95,9 +100,66 @@ class Obstacle:
         return shapes.Cylinder(self.size[0], self.size[1], material)
 
 
-def scenario_obstacles(scenario: Scenario) -> tuple[Obstacle, ...]:
-    """The obstacles of a scenario: its ``obstacles`` attribute if it has one, else none."""
-    return tuple(getattr(scenario, "obstacles", ()))
+PLANE_SIZE = 3.0  # [m]: a half-space is drawn as a square of this side, 5 mm thick
+
+
+def scenario_obstacles(scenario: Scenario, t: float = 0.0) -> tuple[Obstacle, ...]:
+    """The drawn shapes of the scenario's obstacles (:attr:`Scenario.collision`) at time t.
+
+    A sphere is a sphere, a box a box; a capsule a cylinder and two spheres (``<name>/axis``,
+    ``/start``, ``/end``); a half-space a thin square (``PLANE_SIZE``) on its plane.
+    """
+    avoidance = scenario.collision
+    if avoidance is None:
+        return ()
+    return tuple(
+        shape
+        for index, obstacle in enumerate(avoidance.scene.obstacles)
+        for shape in _obstacle_shapes(obstacle, obstacle.name or f"obstacle {index + 1}", t)
+    )
+
+
+def _obstacle_shapes(obstacle: CollisionObstacle, name: str, t: float) -> list[Obstacle]:
+    """The shapes that draw one obstacle at time t (its placement then)."""
+    rotation, position = obstacle.placement(t)
+    frame = np.eye(4)
+    frame[:3, :3], frame[:3, 3] = rotation, position
+    if isinstance(obstacle, CollisionSphere):
+        return [Obstacle(name, "sphere", (obstacle.radius,), frame)]
+    if isinstance(obstacle, CollisionBox):
+        return [Obstacle(name, "box", tuple(float(x) for x in obstacle.size), frame)]
+    if isinstance(obstacle, CollisionCapsule):  # the frame's z runs along the axis
+        length = float(np.linalg.norm(obstacle.end - obstacle.start))
+        ends = []
+        for suffix, offset in (("start", -0.5 * length), ("end", 0.5 * length)):
+            shifted = frame.copy()
+            shifted[:3, 3] = position + offset * rotation[:, 2]
+            ends.append(Obstacle(f"{name}/{suffix}", "sphere", (obstacle.radius,), shifted))
+        along = frame.copy()  # MeshCat's cylinder runs along y: turn y onto the axis (z)
+        along[:3, :3] = rotation @ np.array([[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]])
+        return [Obstacle(f"{name}/axis", "cylinder", (length, obstacle.radius), along), *ends]
+    if isinstance(obstacle, HalfSpace):
+        square = np.eye(4)
+        square[:3, :3] = rotation_onto_z(np.asarray(obstacle.normal))
+        square[:3, 3] = obstacle.point + position - 0.0025 * np.asarray(obstacle.normal)
+        return [Obstacle(name, "box", (PLANE_SIZE, PLANE_SIZE, 0.005), square)]
+    raise InvalidInputError(f"obstacle {name!r}: no drawing for a {type(obstacle).__name__}")
+
+
+def _moving_obstacle_tracks(scenario: Scenario, times: FloatArray) -> dict[str, FloatArray]:
+    """The poses at ``times`` of every drawn shape of a moving obstacle, ``{name: (F, 4, 4)}``."""
+    avoidance = scenario.collision
+    if avoidance is None:
+        return {}
+    tracks = {}
+    for index, obstacle in enumerate(avoidance.scene.obstacles):
+        if obstacle.motion is None:
+            continue
+        name = obstacle.name or f"obstacle {index + 1}"
+        drawn = [_obstacle_shapes(obstacle, name, float(t)) for t in times]
+        for k, shape in enumerate(drawn[0]):
+            tracks[shape.name] = np.array([at[k].pose for at in drawn])
+    return tracks
 
 
 @dataclass(frozen=True)
@@ -214,9 +276,14 @@ def build_page(
             )
         )
     for obstacle in scenario_obstacles(scenario) if obstacles is None else obstacles:
-        node = shapes.scene_path(ROOT, "obstacles", obstacle.name)
+        node = shapes.scene_path(ROOT, "obstacles", *obstacle.name.split("/"))
         commands.append(shapes.set_object(node, obstacle.shape()))
         commands.append(shapes.set_transform(node, obstacle.pose))
+    if obstacles is None:  # the scenario's moving obstacles follow their trajectories
+        keyframes = np.unique(np.concatenate([entry["frames"] for entry in run_data]))
+        T = runs[0].log.sample_time
+        for name, poses in _moving_obstacle_tracks(scenario, keyframes * T).items():
+            tracks[shapes.scene_path(ROOT, "obstacles", *name.split("/"))] = (keyframes, poses)
     points = np.concatenate([*executed_all, *([] if reference is None else [reference])])
     T = runs[0].log.sample_time  # every run's (checked against the scenario's)
     commands.append(shapes.set_animation(tracks, 1.0 / T))
