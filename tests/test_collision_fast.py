@@ -339,19 +339,29 @@ def test_urdf_capsules_fast_path_equals_coal(panda) -> None:
     np.testing.assert_allclose(found.distance, expected.distance, atol=1e-9)
     keep = ~axes_cross(fast, expected.distance)
     np.testing.assert_allclose(found.gradient[keep], expected.gradient[keep], atol=1e-8)
+    # The base (fixed to the world) and the two fixed obstacles: never reported, both paths.
+    constant = [
+        index
+        for index, pair in enumerate(fast.pairs)
+        if pair.body in capsules.fixed_bodies and pair.obstacle in (1, 2)
+    ]
+    assert constant
+    assert np.isinf(found.distance[:, constant]).all()
+    assert np.isinf(expected.distance[:, constant]).all()
+    reported = np.isfinite(found.distance[0])
     h = 1e-6
     for i in range(5):
         numeric = np.column_stack(
             [
                 (
-                    fast.distances(q[i] + h * e, t[i], gradients=False).distance
-                    - fast.distances(q[i] - h * e, t[i], gradients=False).distance
+                    fast.distances(q[i] + h * e, t[i], gradients=False).distance[reported]
+                    - fast.distances(q[i] - h * e, t[i], gradients=False).distance[reported]
                 )
                 / (2 * h)
                 for e in np.eye(panda.n_joints)
             ]
         )
-        np.testing.assert_allclose(found.gradient[i], numeric, atol=1e-6)
+        np.testing.assert_allclose(found.gradient[i][reported], numeric, atol=1e-6)
 
 
 @pytest.mark.parametrize("shapes", ["meshes", "capsules"])

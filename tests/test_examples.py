@@ -25,7 +25,11 @@ from predik.scenarios import get_builtin, load_scenario
 
 EXAMPLES = Path(__file__).parents[1] / "examples"
 # Extra arguments that shorten an example's runs (its numbers are then not the task's).
-SHORT_RUNS = {"viable_tail.py": ("--duration", "0.2"), "teleop.py": ("--duration", "0.2")}
+SHORT_RUNS = {
+    "viable_tail.py": ("--duration", "0.2"),
+    "teleop.py": ("--duration", "0.2"),
+    "obstacles.py": ("--duration", "0.05", "--only", "planar4-obstacle", "planar4-crossing"),
+}
 
 
 @pytest.mark.slow
@@ -38,6 +42,11 @@ SHORT_RUNS = {"viable_tail.py": ("--duration", "0.2"), "teleop.py": ("--duration
         ("fast_circle.py", "out/time_scaling.png"),
         ("compare_paper.py", "out/metrics.md"),
         ("viable_tail.py", "out/joint_limit.png"),
+        pytest.param(
+            "obstacles.py",
+            "out/planar4-crossing/clearance.png",
+            marks=pytest.mark.skipif(find_spec("coal") is None, reason="needs coal"),
+        ),
         pytest.param(
             "teleop.py",
             "out/teleop.png",

@@ -9,11 +9,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import tomllib
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from predik import get_builtin, simulate
-from predik.collision import CollisionScene, PlanarLinks, Sphere, Waypoints
+from predik.collision import Box, CollisionScene, PlanarLinks, Sphere, Waypoints
 from predik.collision.avoidance import CollisionAvoidance
 from predik.comparison import IGNORING_OBSTACLES, default_runs
 from predik.controllers.base import Level
@@ -398,3 +399,99 @@ def test_panda_obstacle_keeps_the_margin_and_the_ignoring_run_collides(order: in
         collision=avoidance,
     )
     assert ignoring.metrics["clearance_min"] < -0.01  # measured -0.0199 (k = 1), -0.0196 (k = 2)
+
+
+# --- bad input found by hand (regressions) ------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("collision", "message"),
+    [
+        ({"link_radius": [0.05, 0.05]}, "link_radius must be one number or a list of 4"),
+        ({"link_radius": [[0.05, 0.05], [0.05, 0.05]]}, "link_radius must be one number"),
+        ({"margin": 0.6, "reach": 0.5}, "margin 0.6 m must be smaller than the scene's reach"),
+    ],
+)
+def test_bad_collision_tables_name_the_key(collision: dict, message: str) -> None:
+    """A link radius per link of the wrong count was a NumPy broadcast error; a margin beyond
+    the reach was accepted though pairs beyond the reach get no rows (never enforced)."""
+    obstacles = [{"type": "sphere", "center": [-1.6, 0.2], "radius": 0.1}]
+    with pytest.raises(ScenarioError, match=message):
+        scenario_from_dict(planar_table(obstacles=obstacles, collision=collision))
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda: Sphere("ab", 0.1), "center must be 2 or 3 finite numbers"),
+        (lambda: Sphere([0.0, 0.0], "0.1"), "radius must be a positive number"),
+        (lambda: Sphere([0.0, 0.0], True), "radius must be a positive number"),
+        (lambda: Sphere([0.0, 0.0], [0.1, 0.2]), "radius must be a positive number"),
+        (lambda: Waypoints("ab", [[0, 0], [1, 1]]), "trajectory times must hold numbers"),
+        (lambda: Box([0, 0, 0], [1, 1, 1], np.diag([1.0, 1.0, -1.0])), "a reflection"),
+        (lambda: Box([0, 0, 0], ["a", 1, 1]), "size must hold numbers"),
+    ],
+)
+def test_bad_shapes_raise_input_errors(make, message: str) -> None:
+    """Strings were a raw ValueError, "0.1" and True were read as radii, a reflection as a
+    rotation (coal would place a mirrored box)."""
+    from predik.exceptions import InvalidInputError
+
+    with pytest.raises(InvalidInputError, match=message):
+        make()
+
+
+def test_clearance_of_a_diverged_run_is_nan_not_inf() -> None:
+    """A NaN configuration read as beyond reach: its clearance was inf (clear), silently."""
+    from predik.robots.planar import PlanarArm
+
+    arm = PlanarArm([1.0, 1.0])
+    avoidance = CollisionAvoidance(CollisionScene(PlanarLinks(arm, 0.05), [Sphere([0, 1.5], 0.1)]))
+    found = avoidance.clearance(np.array([[0.0, 0.0], [np.nan, 0.0]]), np.array([0.0, 0.001]))
+    assert np.isnan(found.distance)
+    # the finite case against the closed form: the arm along x, the disc 1.5 m above link 1
+    found = avoidance.clearance(np.zeros((1, 2)), np.zeros(1))
+    assert found.distance == pytest.approx(1.5 - 0.05 - 0.1, abs=1e-12)
+
+
+def test_urdf_obstacles_need_three_coordinates() -> None:
+    """A 2-D centre on a URDF robot was read as z = 0 silently (a slip, not the plane)."""
+    pytest.importorskip("pinocchio")
+    from predik.sweep.bases import load_base
+
+    data = load_base("panda-circle", None).data
+    data = {
+        **data,
+        "obstacles": [{"type": "sphere", "center": [0.115, 0.288], "radius": 0.05}],
+        "collision": {"self_collision": False},
+    }
+    with pytest.raises(ScenarioError, match=r"\[\[obstacles\]\] 1 center must have 3 coordinates"):
+        scenario_from_dict(data)
+
+
+@pytest.mark.robots
+def test_an_empty_collision_table_checks_self_collision_and_a_floor_under_the_base_is_no_pair() -> (
+    None
+):
+    """On the Panda, ``[collision]`` alone turns self-collision on; a floor at z = 0 under the
+    base (fixed to the world, like the floor) is not reported: the run stays nominal."""
+    pytest.importorskip("pinocchio")
+    path = Path(__file__).parents[1] / "examples" / "scenarios" / "panda_circle.toml"
+    tables = tomllib.loads(path.read_text(encoding="utf-8"))
+    tables["robot"]["base_dir"] = str(path.parent)
+    alone = scenario_from_dict({**tables, "collision": {}})
+    assert alone.collision is not None
+    assert alone.collision.scene.self_collision
+    assert alone.collision.scene.n_pairs > 0
+    floor = {"type": "plane", "normal": [0.0, 0.0, 1.0], "point": [0.0, 0.0, 0.0]}
+    scenario = scenario_from_dict(
+        {**tables, "obstacles": [floor], "collision": {"self_collision": False}}
+    )
+    result = simulate(
+        scenario.make_controller("predictive", 2),
+        scenario.initial_state(2),
+        0.05,
+        collision=scenario.collision,
+    )
+    assert (result.log.level == Level.NOMINAL).all()
+    assert not result.metrics["clearance_pair"].startswith("panda_link0")

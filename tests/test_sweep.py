@@ -6,9 +6,11 @@ explicit loop, the Panda's by Pinocchio directly), and the Dask table against th
 
 from __future__ import annotations
 
+import itertools
 import json
 import math
 import os
+import subprocess
 import sys
 from pathlib import Path
 
@@ -573,3 +575,72 @@ def test_ctrl_c_keeps_the_runs_finished_and_the_same_command_resumes(
     assert result.exit_code == 0, result.output
     assert "3 runs, 1 made now" in result.output
     assert "2 already done" in result.output
+
+
+# --- regressions found by hand ------------------------------------------------------------
+
+
+def test_a_run_lasts_the_files_duration_and_measures_the_clearance(tmp_path: Path) -> None:
+    """The sweep ignored the base's top-level ``duration`` (ran the task's 3 s) and left the
+    ``clearance_*`` columns empty on a scenario with obstacles; ``duration`` could not be
+    varied. The clearance is checked against the closed form at the start (the arm at q0,
+    link 1 nearest the disc)."""
+    base = tmp_path / "base.toml"
+    example = ROOT / "examples" / "scenarios" / "planar4_obstacles.toml"
+    base.write_text("duration = 0.05\n" + example.read_text(encoding="utf-8"), encoding="utf-8")
+    study = study_from_dict(
+        {"name": "obstacles", "base": "base.toml", "vary": {"duration": [0.02, 0.03]}},
+        folder=tmp_path,
+    )
+    run_study(study, tmp_path / "out", use_dask=False, figures=False)
+    rows = _table(tmp_path / "out")
+    assert [row["cycles"] for row in rows] == [20, 30]
+    q0 = np.array(
+        [2.166806981688222, -0.38441805347719876, -1.2016846280642566, -0.9424336488571063]
+    )
+    joints = np.vstack([np.zeros(2), planar_fk_points(q0)])
+    centre, distance = np.array([-1.6, 0.2]), np.inf
+    for a, b in itertools.pairwise(joints):
+        s = np.clip((centre - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
+        distance = min(distance, float(np.linalg.norm(centre - a - s * (b - a))) - 0.15)
+    for row in rows:
+        assert row["error"] is None
+        assert row["clearance_min"] == pytest.approx(distance, abs=1e-9)
+        assert row["clearance_margin"] == 0.02
+    assert expand_runs(study)[0].data["duration"] == 0.02  # the parameter sets the top level
+
+
+def planar_fk_points(q: np.ndarray) -> np.ndarray:
+    """The joint positions after each link of the paper's arm (unit links), ``(n, 2)``."""
+    angles = np.cumsum(q)
+    return np.cumsum(np.column_stack((np.cos(angles), np.sin(angles))), axis=0)
+
+
+def test_an_edited_base_file_gives_new_run_ids(tmp_path: Path) -> None:
+    """Resuming reused the stored runs of a base file edited since (the ids hashed its name)."""
+    base = tmp_path / "base.toml"
+    example = ROOT / "examples" / "scenarios" / "planar4_obstacles.toml"
+    base.write_text(example.read_text(encoding="utf-8"), encoding="utf-8")
+    study = {"name": "s", "base": "base.toml", "vary": {"duration": [0.02]}}
+    before = expand_runs(study_from_dict(study, folder=tmp_path))[0].run_id
+    assert expand_runs(study_from_dict(study, folder=tmp_path))[0].run_id == before
+    base.write_text(example.read_text(encoding="utf-8").replace("0.1 ", "0.2 "), "utf-8")
+    assert expand_runs(study_from_dict(study, folder=tmp_path))[0].run_id != before
+
+
+@pytest.mark.parametrize("address", ["not a url", "tcp://", "xyz://127.0.0.1:5"])
+def test_a_malformed_scheduler_address_is_a_clean_error(tmp_path: Path, address: str) -> None:
+    """An address without a port or with an unknown scheme was a raw ValueError traceback."""
+    pytest.importorskip("distributed")
+    study = tmp_path / "s.toml"
+    study.write_text('base = "paper-planar4"\n[vary]\n"duration" = [0.01]\n', encoding="utf-8")
+    # In a fresh process: a Client built in a process that ran a cluster before fails otherwise.
+    command = "from predik.cli.main import main; main()"
+    out = tmp_path / "out"
+    arguments = ["sweep", str(study), "--out", str(out), "--scheduler", address]
+    result = subprocess.run(
+        [sys.executable, "-c", command, *arguments], capture_output=True, text=True, timeout=120
+    )
+    assert result.returncode == 1
+    assert "cannot reach the Dask scheduler" in result.stderr
+    assert "Traceback" not in result.stderr

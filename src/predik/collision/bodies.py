@@ -74,7 +74,12 @@ class PlanarLinks:
         self, robot: PlanarArm, radius: ArrayLike = 0.05, self_collision: bool = False
     ) -> None:
         n = robot.n_joints
-        radii = np.broadcast_to(np.asarray(radius, dtype=float), (n,)).copy()
+        given = np.asarray(radius, dtype=float)
+        if given.ndim > 1 or given.size not in (1, n):
+            raise InvalidInputError(
+                f"link radius must be one number or a list of {n} [m], got {radius!r}"
+            )
+        radii = np.broadcast_to(given, (n,)).copy()
         if not (np.isfinite(radii).all() and (radii > 0.0).all()):
             raise InvalidInputError(f"link radii must be positive [m], got {radius!r}")
         self.robot, self.radii, self.n_joints = robot, radii, n

@@ -93,6 +93,10 @@ class CollisionScene:
             raise InvalidInputError(
                 f"bodies must be CollisionBodies, got {type(self.bodies).__name__}"
             )
+        if isinstance(self.obstacles, Obstacle) or not isinstance(self.obstacles, Sequence):
+            raise InvalidInputError(
+                f"obstacles must be a list of obstacles, got {type(self.obstacles).__name__}"
+            )
         self.obstacles = tuple(self.obstacles)
         for index, obstacle in enumerate(self.obstacles):
             if not isinstance(obstacle, Obstacle):
@@ -102,13 +106,25 @@ class CollisionScene:
             if not obstacle.name:
                 kind = type(obstacle).__name__.lower()
                 object.__setattr__(obstacle, "name", f"{kind} {index + 1}")
-        if not (float(self.reach) > 0.0):
-            raise InvalidInputError(f"reach must be positive [m], got {self.reach!r}")
+        if isinstance(self.reach, bool | str) or not (float(self.reach) > 0.0):
+            raise InvalidInputError(f"reach must be a positive number [m], got {self.reach!r}")
         n_bodies = len(self.bodies.names)
         pairs = [Pair(b, o, None) for b in range(n_bodies) for o in range(len(self.obstacles))]
         if self.self_collision:
             pairs += [Pair(i, None, j) for i, j in self.bodies.self_pairs]
         self.pairs: tuple[Pair, ...] = tuple(pairs)
+        # A body fixed to the world and a fixed obstacle (a floor under the base): their
+        # distance cannot change and no row could move it, so the pair is never reported.
+        fixed = set(getattr(self.bodies, "fixed_bodies", ()))
+        self._constant = np.array(
+            [
+                pair.obstacle is not None
+                and pair.body in fixed
+                and self.obstacles[pair.obstacle].motion is None
+                for pair in self.pairs
+            ],
+            dtype=bool,
+        )
         self._body_shapes = self.bodies.geometries()
         self._obstacle_shapes = [obstacle.geometry() for obstacle in self.obstacles]
         for shape in (*self._body_shapes, *self._obstacle_shapes):
@@ -169,6 +185,7 @@ class CollisionScene:
             configurations = np.atleast_2d(np.asarray(q, dtype=float))
             times = np.broadcast_to(np.asarray(t, dtype=float), (configurations.shape[0],))
             exact = self._fast(configurations, times, gradients=False, reach=np.inf)[0]
+            exact[:, self._constant] = np.inf
             return np.min(exact, axis=1, initial=np.inf)
         configurations = np.atleast_2d(np.asarray(q, dtype=float))
         m = configurations.shape[0]
@@ -182,16 +199,28 @@ class CollisionScene:
             if isinstance(obstacle, HalfSpace):
                 # The plane passes through its point moved by the frame's translation x.
                 offset = np.array([obstacle.normal @ (obstacle.point + x) for _, x in placed])
-                gaps.append(centres @ obstacle.normal - offset[:, None] - radii)
+                gap = centres @ obstacle.normal - offset[:, None] - radii
+                gap[:, self._constant_bodies(o)] = np.inf
+                gaps.append(gap)
                 continue
             where = np.array([R @ self._obstacle_centres[o] + x for R, x in placed])  # (m, 3)
             apart = np.linalg.norm(centres - where[:, None], axis=-1)
-            gaps.append(apart - radii - self._obstacle_radii[o])
+            gap = apart - radii - self._obstacle_radii[o]
+            gap[:, self._constant_bodies(o)] = np.inf
+            gaps.append(gap)
         if self.self_collision and self.bodies.self_pairs:
             first, second = np.array(self.bodies.self_pairs).T
             apart = np.linalg.norm(centres[:, first] - centres[:, second], axis=-1)
             gaps.append(apart - radii[first] - radii[second])
         return np.min(np.concatenate(gaps, axis=1), axis=1)
+
+    def _constant_bodies(self, obstacle: int) -> list[int]:
+        """The bodies whose pair with ``obstacle`` is never reported (both fixed)."""
+        return [
+            p.body
+            for p, c in zip(self.pairs, self._constant, strict=True)
+            if c and p.obstacle == obstacle
+        ]
 
     def distances(
         self, q: FloatArray, t: float | FloatArray = 0.0, gradients: bool = True
@@ -218,8 +247,10 @@ class CollisionScene:
             distance, gradient = self._fast(configurations, times, gradients)
         else:
             distance, gradient = self._coal_distances(
-                configurations, times, gradients, np.ones(self.n_pairs, dtype=bool)
+                configurations, times, gradients, ~self._constant
             )
+        if self._constant.any():
+            distance[:, self._constant], gradient[:, self._constant] = np.inf, 0.0
         if np.ndim(q) == 1:
             return Distances(distance[0], gradient[0])
         return Distances(distance, gradient)

@@ -16,12 +16,17 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from ..exceptions import InvalidInputError
-from ..validation import FloatArray, readonly
+from ..validation import FloatArray, as_float_array, as_positive_float, readonly
 
 
 def _point(name: str, value: ArrayLike) -> FloatArray:
     """A 3-D point [m]; a 2-D one gets z = 0 (the plane of planar arms)."""
-    array = np.asarray(value, dtype=float).ravel()
+    try:
+        array = as_float_array(name, value, allow_inf=True).ravel()
+    except InvalidInputError as error:  # a string, a ragged list, NaN: the same message
+        raise InvalidInputError(
+            f"{name} must be 2 or 3 finite numbers [m], got {value!r}"
+        ) from error
     if array.size == 2:
         array = np.append(array, 0.0)
     if array.size != 3 or not np.isfinite(array).all():
@@ -30,10 +35,13 @@ def _point(name: str, value: ArrayLike) -> FloatArray:
 
 
 def _positive(name: str, value: float) -> float:
-    number = float(value)
-    if not (np.isfinite(number) and number > 0.0):
+    """A finite positive length [m]: a number, not a boolean, a string or a list."""
+    if np.ndim(value) != 0:
         raise InvalidInputError(f"{name} must be a positive number [m], got {value!r}")
-    return number
+    try:
+        return as_positive_float(name, value)
+    except InvalidInputError as error:
+        raise InvalidInputError(f"{name} must be a positive number [m], got {value!r}") from error
 
 
 @dataclass(frozen=True)
@@ -49,8 +57,10 @@ class Waypoints:
     positions: FloatArray
 
     def __post_init__(self) -> None:
-        times = np.asarray(self.times, dtype=float).ravel()
-        points = np.atleast_2d(np.asarray(self.positions, dtype=float))
+        times = as_float_array("trajectory times", self.times, (None,), allow_inf=True)
+        points = np.atleast_2d(
+            as_float_array("trajectory positions", self.positions, allow_inf=True)
+        )
         if points.shape[-1] == 2:
             points = np.column_stack((points, np.zeros(len(points))))
         if times.size < 2 or points.shape != (times.size, 3):
@@ -174,13 +184,20 @@ class Box(Obstacle):
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "center", _point("center", self.center))
-        size = np.asarray(self.size, dtype=float).ravel()
+        size = as_float_array("size", self.size, allow_inf=True).ravel()
         if size.size != 3 or not (np.isfinite(size).all() and (size > 0).all()):
             raise InvalidInputError(f"size must be 3 positive side lengths [m], got {self.size!r}")
         object.__setattr__(self, "size", readonly(size))
-        rotation = np.asarray(self.rotation, dtype=float)
-        if rotation.shape != (3, 3) or not np.allclose(rotation @ rotation.T, np.eye(3)):
-            raise InvalidInputError("rotation must be a 3×3 rotation matrix")
+        rotation = as_float_array("rotation", self.rotation, allow_inf=True)
+        if (
+            rotation.shape != (3, 3)
+            or not np.allclose(rotation @ rotation.T, np.eye(3))
+            or not np.linalg.det(rotation) > 0.0
+        ):
+            raise InvalidInputError(
+                "rotation must be a 3×3 rotation matrix (orthonormal, determinant +1; "
+                f"a reflection is no rotation), got {rotation.tolist()}"
+            )
         object.__setattr__(self, "rotation", readonly(rotation))
 
     def geometry(self) -> Any:  # noqa: D102 - documented in Obstacle

@@ -129,6 +129,11 @@ class UrdfBodies:
             # The axis ends in the joint frames, homogeneous columns: (B, 4, 2).
             self._ends = self._local @ ends.transpose(0, 2, 1)
 
+    @property
+    def fixed_bodies(self) -> tuple[int, ...]:
+        """The bodies fixed to the world (on joint 0: the Panda's ``panda_link0``)."""
+        return tuple(int(b) for b in np.flatnonzero(self._joint == 0))
+
     def __repr__(self) -> str:
         return f"UrdfBodies({self.robot.name!r}, {len(self.names)} bodies, shapes={self.shapes!r})"
 

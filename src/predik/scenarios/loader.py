@@ -306,7 +306,7 @@ def scenario_from_dict(
         )
         scenario.collision = build_collision(
             data.get("obstacles"),
-            _table(data, "collision"),
+            _table(data, "collision") if "collision" in data else None,
             robot,
             None if base_dir is None else FilePath(base_dir),
         )

@@ -27,7 +27,7 @@ from ..collision.avoidance import CollisionAvoidance
 from ..collision.bodies import CollisionBodies, PlanarLinks
 from ..collision.scene import CollisionScene
 from ..collision.shapes import Box, Capsule, HalfSpace, Obstacle, Sphere, Waypoints
-from ..exceptions import ScenarioError
+from ..exceptions import InvalidInputError, ScenarioError
 from ..robots.base import Robot
 from ..robots.planar import PlanarArm
 from ..tasks.orientation import rpy_matrix
@@ -92,8 +92,15 @@ _OBSTACLE_TYPES: dict[str, tuple[tuple[str, ...], tuple[str, ...], Callable[...,
 }
 
 
-def build_obstacle(table: Any, where: str) -> Obstacle:
-    """One ``[[obstacles]]`` table as an :class:`~predik.collision.shapes.Obstacle`."""
+def build_obstacle(table: Any, where: str, planar: bool = True) -> Obstacle:
+    """One ``[[obstacles]]`` table as an :class:`~predik.collision.shapes.Obstacle`.
+
+    Args:
+        table: The ``[[obstacles]]`` table.
+        where: Its place in the file, for messages (``"[[obstacles]] 2"``).
+        planar: The robot is a planar arm: points may have 2 coordinates (z = 0). A URDF
+            robot's obstacles need 3 (a 2-D point there is a slip, not the plane z = 0).
+    """
     with located(where):
         table = as_table("an obstacle", table)
     kind = table.get("type")
@@ -109,14 +116,38 @@ def build_obstacle(table: Any, where: str) -> Obstacle:
     with located(where):
         name = as_text("name", table.get("name", ""))
         motion = _trajectory(table["trajectory"]) if "trajectory" in table else None
+        if not planar:
+            _require_3d(table, (*required, *optional))
         return builder(table, motion, name)
+
+
+_POINT_KEYS = ("center", "start", "end", "normal", "point")
+
+
+def _require_3d(table: Table, keys: tuple[str, ...]) -> None:
+    """A URDF robot lives in 3-D: every point, direction and waypoint has 3 coordinates."""
+    for key in keys:
+        if key in _POINT_KEYS and np.size(table[key]) != 3:
+            raise InvalidInputError(
+                f"{key} must have 3 coordinates [m] on a URDF robot (2 are for planar arms, "
+                f"z = 0), got {table[key]!r}"
+            )
+    if "trajectory" in table:
+        positions = np.asarray(table["trajectory"]["positions"], dtype=float)
+        if positions.ndim != 2 or positions.shape[1] != 3:
+            raise InvalidInputError(
+                "trajectory positions must have 3 coordinates each [m] on a URDF robot, got "
+                f"{table['trajectory']['positions']!r}"
+            )
 
 
 def _trajectory(value: Any) -> Waypoints:
     table = as_table("trajectory", value)
     check_keys(table, ("times", "positions"), "the trajectory")
     if "times" not in table or "positions" not in table:
-        raise ScenarioError("a trajectory needs times = [...] [s] and positions = [[...], ...] [m]")
+        raise InvalidInputError(
+            "a trajectory needs times = [...] [s] and positions = [[...], ...] [m]"
+        )
     return Waypoints(
         as_float_array("trajectory times", table["times"], (None,)),
         as_float_array("trajectory positions", table["positions"]),
@@ -124,24 +155,28 @@ def _trajectory(value: Any) -> Waypoints:
 
 
 def build_collision(
-    obstacles: Any, table: Table, robot: Robot, urdf_path: Path | None = None
+    obstacles: Any, table: Table | None, robot: Robot, urdf_path: Path | None = None
 ) -> CollisionAvoidance | None:
     """The scenario's collision avoidance; None when the file has neither table.
 
     Args:
         obstacles: The ``[[obstacles]]`` array (None: none).
-        table: ``[collision]`` ({} when absent).
+        table: ``[collision]`` (None when absent; an empty table asks for the defaults, on a
+            URDF robot self-collision).
         robot: The scenario's robot: a planar arm (its links as capsules) or a URDF robot (its
             collision geometry).
         urdf_path: Where relative ``srdf`` paths resolve (the scenario file's folder).
     """
-    if obstacles is None and not table:
+    if obstacles is None and table is None:
         return None
+    table = {} if table is None else table
     if obstacles is not None and not isinstance(obstacles, list):
         raise ScenarioError("obstacles must be an array of tables: [[obstacles]] ...")
     check_keys(table, COLLISION_KEYS, "[collision]")
+    planar = isinstance(robot, PlanarArm)
     placed = [
-        build_obstacle(item, f"[[obstacles]] {i + 1}") for i, item in enumerate(obstacles or [])
+        build_obstacle(item, f"[[obstacles]] {i + 1}", planar)
+        for i, item in enumerate(obstacles or [])
     ]
     where = "[collision]"
     with located(where):
@@ -174,6 +209,11 @@ def _bodies(
         if "srdf" in table:
             raise ScenarioError("[collision] srdf applies to URDF robots, not to a planar arm")
         radius = as_float_array("link_radius", table.get("link_radius", 0.05))
+        if radius.ndim > 1 or radius.size not in (1, robot.n_joints):
+            raise ScenarioError(
+                f"[collision] link_radius must be one number or a list of {robot.n_joints} "
+                f"(one per link) [m], got {table['link_radius']!r}"
+            )
         return PlanarLinks(robot, np.broadcast_to(radius, (robot.n_joints,)), self_collision)
     if "link_radius" in table:
         raise ScenarioError(

@@ -55,10 +55,12 @@ def execute_run(run: Run) -> Row:
         result = simulate(
             controller,
             xi0,
+            scenario.run_duration,  # the file's top-level duration, else the task's
             robot=robot,
             scenario=scenario.name,
             range_reference=scenario.range_reference,
             assumed_bounds=scenario.assumed_bounds,
+            collision=scenario.collision,  # clearance_* of a scenario with obstacles
         )
     except PredikError as error:
         row["error"] = f"{type(error).__name__}: {error}"
@@ -146,7 +148,7 @@ def on_dask(
     else:
         try:
             client = distributed.Client(scheduler, timeout="10s")
-        except OSError as error:
+        except (OSError, ValueError) as error:  # unreachable, or no address (no port, …)
             raise PredikError(
                 f"cannot reach the Dask scheduler at {scheduler!r}: {error}; start it "
                 "(dask scheduler) or leave out --scheduler for a local cluster"

@@ -1,7 +1,8 @@
 """The run list of a study: bases × settings × tasks, each run with a stable id.
 
-A run's id is a hash of what decides its result: the base (as the study names it), the
-parameters and, for a random task, the ``[tasks]`` settings and the task's number. The same run
+A run's id is a hash of what decides its result: the base (as the study names it, and its
+tables: an edited base file gives new ids), the parameters and, for a random task, the
+``[tasks]`` settings and the task's number. The same run
 has the same id in every study that contains it, so a folder of results can be resumed by a
 study that was extended.
 """
@@ -85,13 +86,25 @@ class Run:
         return row
 
 
-def run_id(base: str, parameters: Mapping[str, Any], task: Mapping[str, Any] | None) -> str:
-    """The hash of a run: SHA-256 of its canonical JSON, :data:`ID_LENGTH` hex digits."""
-    text = json.dumps(
-        {"base": base, "parameters": dict(parameters), "task": task},
-        sort_keys=True,
-        separators=(",", ":"),
-    )
+def run_id(
+    base: str,
+    parameters: Mapping[str, Any],
+    task: Mapping[str, Any] | None,
+    tables: Mapping[str, Any] | None = None,
+) -> str:
+    """The hash of a run: SHA-256 of its canonical JSON, :data:`ID_LENGTH` hex digits.
+
+    Args:
+        base: The base as the study names it.
+        parameters: The run's parameters.
+        task: The random task's settings and number (None: the base's own task).
+        tables: The base scenario's tables: a base file edited since (another obstacle,
+            another bound) gives other ids, so that resuming does not keep its old results.
+    """
+    identity: dict[str, Any] = {"base": base, "parameters": dict(parameters), "task": task}
+    if tables is not None:
+        identity["tables"] = tables
+    text = json.dumps(identity, sort_keys=True, separators=(",", ":"), default=str)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:ID_LENGTH]
 
 
@@ -135,7 +148,7 @@ def expand_runs(study: Study) -> list[Run]:
                 identity = {**study.tasks.identity(), "index": task.index}
                 runs.append(
                     Run(
-                        run_id=run_id(label, parameters, identity),
+                        run_id=run_id(label, parameters, identity, base.data),
                         base=label,
                         parameters=parameters,
                         data=scenario_data(base.data, parameters, task.tables),
@@ -160,7 +173,7 @@ def expand_runs(study: Study) -> list[Run]:
 
 def _run(base: BaseScenario, parameters: dict[str, Any], task: None, keep: tuple[str, ...]) -> Run:
     return Run(
-        run_id=run_id(base.label, parameters, task),
+        run_id=run_id(base.label, parameters, task, base.data),
         base=base.label,
         parameters=parameters,
         data=scenario_data(base.data, parameters, None),

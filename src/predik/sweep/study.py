@@ -359,6 +359,10 @@ def _bases(value: Any) -> tuple[str, ...]:
     return tuple(bases)
 
 
+_SCALAR_KEYS = ("name", "description", "duration", "paper_claims")
+"""The scenario file's top-level keys that hold a value, not a table."""
+
+
 def check_parameter(key: str, where: str) -> None:
     """Refuse a parameter that is neither a run key nor a dotted path into a scenario section.
 
@@ -366,8 +370,9 @@ def check_parameter(key: str, where: str) -> None:
         ScenarioError: Naming the key and the allowed forms.
     """
     head, _, rest = key.partition(".")
-    if key in RUN_KEYS or (head in SCENARIO_SECTIONS and all(rest.split("."))):
-        if head in ("name", "description") and rest:
+    # A top-level key (``duration``: the simulated time) or a dotted path into a section.
+    if key in RUN_KEYS or (head in SCENARIO_SECTIONS and (not rest or all(rest.split(".")))):
+        if head in _SCALAR_KEYS and rest:
             raise ScenarioError(
                 f"{where} {key!r}: the scenario key {head!r} is no table; write {head!r}"
             )

@@ -30,7 +30,8 @@ PROGRESS_DONE = 1.0 - 1e-9
 def success_flags(row: Mapping[str, Any], success: Success) -> dict[str, bool]:
     """``bounds_kept``, ``tracked``, ``completed`` and ``success`` of one row.
 
-    All four are False for a failed run.
+    ``bounds_kept`` counts the collision margin as a bound where the run has obstacles
+    (``clearance_min`` below ``clearance_margin``). All four are False for a failed run.
     """
     if row.get("error") is not None:
         return dict.fromkeys(("bounds_kept", "tracked", "completed", "success"), False)
@@ -39,6 +40,9 @@ def success_flags(row: Mapping[str, Any], success: Success) -> dict[str, bool]:
         for column in METRIC_COLUMNS
         if column.startswith("violation.") and row.get(column) is not None
     ]
+    clearance, margin = row.get("clearance_min"), row.get("clearance_margin")
+    if clearance is not None and margin is not None:  # the collision margin is a bound too
+        violations.append(max(float(margin) - float(clearance), 0.0))
     bounds_kept = all(v <= success.bound_tolerance for v in violations)
     orientation = row.get("orientation_error_max")
     tracked = float(row["task_error_max"]) <= success.task_error and (
@@ -185,7 +189,8 @@ def summary_markdown(summaries: Sequence[SettingSummary], study: Study) -> str:
         lines.append("| " + " | ".join(cell.replace("|", "\\|") for cell in cells) + " |")
     spread = "–".join(f"p{p:g}" for p in percentiles)
     caption = (
-        f"Success: no error, every bound kept (violation ≤ {study.success.bound_tolerance:g}), "
+        f"Success: no error, every bound kept (violation ≤ {study.success.bound_tolerance:g}; "
+        "the collision margin too, on scenarios with obstacles), "
         f"task error max ≤ {study.success.task_error:g} m (orientation ≤ "
         f"{study.success.orientation_error:g} rad on pose tasks) and the task completed. "
         f"Metric cells: median ({spread}) over the runs that ran."
