@@ -125,6 +125,15 @@ class CollisionScene:
             ],
             dtype=bool,
         )
+        # Per obstacle, the bodies whose pair with it is never reported (both fixed).
+        self._constant_bodies = [
+            [
+                p.body
+                for p, c in zip(self.pairs, self._constant, strict=True)
+                if c and p.obstacle == o
+            ]
+            for o in range(len(self.obstacles))
+        ]
         self._body_shapes = self.bodies.geometries()
         self._obstacle_shapes = [obstacle.geometry() for obstacle in self.obstacles]
         for shape in (*self._body_shapes, *self._obstacle_shapes):
@@ -200,27 +209,19 @@ class CollisionScene:
                 # The plane passes through its point moved by the frame's translation x.
                 offset = np.array([obstacle.normal @ (obstacle.point + x) for _, x in placed])
                 gap = centres @ obstacle.normal - offset[:, None] - radii
-                gap[:, self._constant_bodies(o)] = np.inf
+                gap[:, self._constant_bodies[o]] = np.inf
                 gaps.append(gap)
                 continue
             where = np.array([R @ self._obstacle_centres[o] + x for R, x in placed])  # (m, 3)
             apart = np.linalg.norm(centres - where[:, None], axis=-1)
             gap = apart - radii - self._obstacle_radii[o]
-            gap[:, self._constant_bodies(o)] = np.inf
+            gap[:, self._constant_bodies[o]] = np.inf
             gaps.append(gap)
         if self.self_collision and self.bodies.self_pairs:
             first, second = np.array(self.bodies.self_pairs).T
             apart = np.linalg.norm(centres[:, first] - centres[:, second], axis=-1)
             gaps.append(apart - radii[first] - radii[second])
         return np.min(np.concatenate(gaps, axis=1), axis=1)
-
-    def _constant_bodies(self, obstacle: int) -> list[int]:
-        """The bodies whose pair with ``obstacle`` is never reported (both fixed)."""
-        return [
-            p.body
-            for p, c in zip(self.pairs, self._constant, strict=True)
-            if c and p.obstacle == obstacle
-        ]
 
     def distances(
         self, q: FloatArray, t: float | FloatArray = 0.0, gradients: bool = True

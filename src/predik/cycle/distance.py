@@ -120,13 +120,18 @@ class DistanceRows(CycleRows):
         self._at = np.zeros(rows)
         self._gaps = np.full(rows, -np.inf)
 
-    def linearization_points(self, cycle: Cycle, model: PredictionModel) -> FloatArray:
-        """q̂_i at the control instants, then q̌(τ) at the further instants, ``(r, n)``."""
+    def linearization_points(
+        self, cycle: Cycle, model: PredictionModel, free: FloatArray | None = None
+    ) -> FloatArray:
+        """q̂_i at the control instants, then q̌(τ) at the further instants, ``(r, n)``.
+
+        ``free``: the positions without input at the row instants, L ξ0, if already at hand.
+        """
         self._prepare(model)
         c = model.grid.n_control
         if not self.instants.size:
             return np.asarray(cycle.linearization)
-        free = self._L @ cycle.state.T  # (r, n): q without input
+        free = self._L @ cycle.state.T if free is None else free  # (r, n): q without input
         steps = self._to_steps @ (cycle.linearization - free[:c])  # û, (c, n)
         return np.vstack((cycle.linearization, free[c:] + self._F[c:] @ steps))
 
@@ -154,7 +159,8 @@ class DistanceRows(CycleRows):
         self._prepare(model)
         out.upper[:] = np.inf  # the workspace writes the changing rows' bounds every cycle
         per, n, c = self.pairs_per_instant, model.n_joints, model.grid.n_control
-        points = self.linearization_points(cycle, model)  # (r, n)
+        free = self._L @ cycle.state.T  # (r, n): q without input at the row instants
+        points = self.linearization_points(cycle, model, free)  # (r, n)
         times = cycle.time + self._times
         lower = out.lower.reshape(-1, per)
         A = out.A.reshape(-1, per, c, n)
@@ -173,11 +179,10 @@ class DistanceRows(CycleRows):
                 nearest = np.argsort(distance, axis=1)[:, :per]  # (b, per)
                 picks = np.arange(near.size)[:, None]
                 distance, gradient = distance[picks, nearest], gradient[picks, nearest]
-                free = self._L[near] @ cycle.state.T  # (b, n): q without input at the instants
                 # Pairs beyond reach have distance inf and a zero gradient (the scene's
                 # contract): their rows read lower = −inf, rows the solver ignores.
                 A[near] = self._F[near, None, :, None] * gradient[:, :, None, :]
-                slack = (gradient @ (points[near] - free)[:, :, None])[..., 0]  # ∇dᵀ(q̂ − Lξ0)
+                slack = (gradient @ (points[near] - free[near])[:, :, None])[..., 0]  # ∇dᵀ(q̂ − Lξ0)
                 lower[near] = self.margin - distance + slack
         empty = np.ones(self._times.size, dtype=bool)
         empty[near] = False
