@@ -325,8 +325,9 @@ def test_skipping_clear_instants_gives_the_same_run_as_evaluating_every_instant(
 
 @pytest.mark.parametrize("name", ["planar4-obstacle", "panda-obstacle"])
 def test_lever_bounds_bound_every_body_point_s_velocity_per_joint(name: str) -> None:
-    """|∂p/∂q_l| ≤ R_l for points on every body (axis ends, offset by the radius), at random
-    configurations: the Jacobians by finite differences of the bodies' placements."""
+    """|∂p/∂q_l| ≤ R_bl for points on every body b (10 cm off its frame), at random
+    configurations: the Jacobians by finite differences of the bodies' placements; a joint
+    that does not move a body has R_bl = 0."""
     if name.startswith("panda"):
         pytest.importorskip("pinocchio")
     scenario = get_builtin(name)
@@ -346,20 +347,33 @@ def test_lever_bounds_bound_every_body_point_s_velocity_per_joint(name: str) -> 
             p1 = np.einsum("bij,bj->bi", R1, local) + x1
             p2 = np.einsum("bij,bj->bi", R2, local) + x2
             speed = np.linalg.norm(p2 - p1, axis=1) / 1e-6
-            assert (speed <= levers[joint] + 1e-6).all(), (name, joint, speed.max())
+            assert (speed <= levers[:, joint] + 1e-6).all(), (name, joint, speed - levers[:, joint])
+            assert (speed[levers[:, joint] == 0.0] < 1e-6).all()
 
 
 def test_separations_are_lower_bounds_of_every_pair_s_distance() -> None:
-    """The scene's ``separations`` never exceed the smallest distance over its pairs."""
+    """The scene's ``separations`` never exceed the smallest distance over its pairs, nor
+    the per-pair ``separation`` of its distances each pair's distance."""
     scenario = load_scenario(EXAMPLE)  # a disc, a wall, a moving ball
     assert scenario.collision is not None
     scene = replace(scenario.collision.scene, reach=np.inf)
     coal_scene = replace(scene, fast=False)
     configurations = np.random.default_rng(5).uniform(-1.5, 1.5, size=(30, 4))
     times = np.linspace(0.0, 3.0, 30)
-    exact = scene.distances(configurations, times, gradients=False).distance.min(axis=1)
+    every = scene.distances(configurations, times, gradients=False).distance  # (m, P)
+    exact = every.min(axis=1)
     assert (scene.separations(configurations, times) <= exact + 1e-12).all()
     assert (coal_scene.separations(configurations, times) <= exact + 1e-12).all()
+    # Per pair, what the broad phase compares with the reach: a lower bound of each distance,
+    # the distance itself on the fast path; beyond the reach exactly where the pair reads inf.
+    for reach in (0.05, 0.3):
+        for near in (replace(scene, reach=reach), replace(coal_scene, reach=reach)):
+            found = near.distances(configurations, times)
+            assert (found.separation <= every + 1e-12).all()
+            assert (np.isinf(found.distance) == (found.separation > reach)).all()
+        fast = replace(scene, reach=reach).distances(configurations, times).separation
+        inside = np.isfinite(replace(scene, reach=reach).distances(configurations, times).distance)
+        np.testing.assert_allclose(fast[inside], every[inside], atol=1e-12)
 
 
 @pytest.mark.slow
@@ -495,3 +509,18 @@ def test_an_empty_collision_table_checks_self_collision_and_a_floor_under_the_ba
     )
     assert (result.log.level == Level.NOMINAL).all()
     assert not result.metrics["clearance_pair"].startswith("panda_link0")
+
+
+@pytest.mark.parametrize("fast", [True, False])
+def test_distances_at_a_nan_configuration_or_time_are_nan(fast: bool) -> None:
+    """They read inf (beyond reach, clear); the finite configurations keep their numbers."""
+    from predik.robots.planar import PlanarArm
+
+    arm = PlanarArm([1.0, 1.0])
+    scene = CollisionScene(PlanarLinks(arm, 0.05), [Sphere([0, 1.5], 0.1)], reach=2.0, fast=fast)
+    q = np.array([[0.0, 0.0], [np.nan, 0.0], [0.0, 0.0]])
+    found = scene.distances(q, np.array([0.0, 0.0, np.inf]))
+    assert np.isnan(found.distance[1:]).all()
+    assert np.isnan(found.gradient[1:]).all()
+    assert np.isnan(found.separation[1:]).all()
+    assert found.distance[0, 0] == pytest.approx(1.5 - 0.05 - 0.1, abs=1e-9)

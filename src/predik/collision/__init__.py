@@ -4,6 +4,8 @@ The rows that keep the predicted configurations clear of obstacles are
 :class:`~predik.cycle.distance.DistanceRows`.
 """
 
+from typing import Any
+
 from .bodies import CollisionBodies, PlanarLinks
 from .scene import CollisionScene, Distances, Pair
 from .shapes import Box, Capsule, HalfSpace, Obstacle, Sphere, Waypoints
@@ -19,5 +21,15 @@ __all__ = [
     "Pair",
     "PlanarLinks",
     "Sphere",
+    "UrdfBodies",
     "Waypoints",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """``UrdfBodies`` on first use: it imports Pinocchio (the ``[robots]`` extra)."""
+    if name == "UrdfBodies":
+        from .urdf import UrdfBodies
+
+        return UrdfBodies
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -143,9 +143,16 @@ class PlanarLinks:
         return rotations, 0.5 * (joints[..., 1:, :] + joints[..., :-1, :])
 
     def lever_bounds(self) -> FloatArray:
-        """|∂p/∂q_l| ≤ the length of links l … n plus the largest radius, for every body point."""
+        """|∂p/∂q_l| per body and joint, ``(B, n)``: links l … b plus link b's radius, l ≤ b.
+
+        A point of link b's capsule is at most that far from joint l's origin, which it turns
+        about; joints after b do not move it (0).
+        """
         lengths = np.asarray(self.robot.link_lengths, dtype=float)
-        return np.cumsum(lengths[::-1])[::-1] + float(self.radii.max())
+        reach = np.cumsum(lengths)  # joint 0 to the end of link b
+        before = np.concatenate(([0.0], reach[:-1]))  # joint 0 to joint l
+        levers = reach[:, None] - before[None, :] + self.radii[:, None]
+        return np.where(np.arange(self.n_joints) <= np.arange(self.n_joints)[:, None], levers, 0.0)
 
     def point_jacobian(self, q: FloatArray, body: int, point: FloatArray) -> FloatArray:
         """Joint l ≤ body turns the point about z at its origin o_l: ẑ × (p − o_l)."""

@@ -397,21 +397,21 @@ class FastPairs:
 
     def _obstacle_pairs(
         self, start: FloatArray, u: FloatArray, times: FloatArray, reach: float
-    ) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+    ) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:
         """The body–obstacle pairs' d ``(m, B, O)``, n and c₁ ``(m, B, O, 3)``.
 
-        None where there are none, or where every one is beyond ``reach`` by the bounding
-        spheres (a body's about its axis' midpoint, radius half its length plus its own;
-        a sphere's or capsule obstacle's alike), which is then the whole broad phase.
+        Where every pair is beyond ``reach`` by the bounding spheres (a body's about its
+        axis' midpoint, radius half its length plus its own; a sphere's or capsule obstacle's
+        alike), which is then the whole broad phase: the spheres' gaps, lower bounds of d,
+        and None for n and c₁.
         """
-        if not self._count:
-            return None
         m, n_bodies = start.shape[0], self._n_bodies
         origins = self.obstacle_positions(times)  # (m or 1, O, 3)
         if self._bounded:  # no half-space: try the bounding spheres first
-            gap = origins[:, None] - (start + 0.5 * u)[:, :, None]  # (m, B, O, 3)
-            if (np.sqrt(_dot(gap, gap)) > self._sphere_sums + reach).all():
-                return None
+            offset = origins[:, None] - (start + 0.5 * u)[:, :, None]  # (m, B, O, 3)
+            gap = np.sqrt(_dot(offset, offset)) - self._sphere_sums
+            if (gap > reach).all():
+                return gap, None, None
         p0, axis = start[:, :, None], u[:, :, None]  # (m, B, 1, 3)
         r1 = self._bodies_radius
         parts = []
@@ -455,10 +455,12 @@ class FastPairs:
 
     def distances(
         self, q: FloatArray, times: FloatArray, gradients: bool, reach: float
-    ) -> tuple[FloatArray, FloatArray]:
-        """Distances ``(m, P)``, gradients ``(m, P, n)``; the coal pairs read ``inf``, zero.
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Distances ``(m, P)``, gradients ``(m, P, n)`` and lower bounds ``(m, P)``.
 
-        Pairs farther than ``reach`` read ``inf`` with a zero gradient. The gradient takes
+        Pairs farther than ``reach`` read ``inf`` with a zero gradient; the lower bounds are
+        the distances before that (the bounding spheres' gaps where those skipped every
+        body–obstacle pair). The coal pairs read ``inf``, zero and ``-inf``. The gradient takes
         the Jacobians at the axis points c₁, c₂ rather than the witness points: they differ
         by a multiple of n, which the rigid motion's nᵀ J does not see.
         """
@@ -470,17 +472,22 @@ class FastPairs:
             start = place(rotations, positions, self.segments.start)
             end = place(rotations, positions, self.segments.end)
         u = end - start
-        obstacle = self._obstacle_pairs(start, u, times, reach)
         blocks: list[tuple[FloatArray, FloatArray, FloatArray]] = []
-        if obstacle is not None:
-            d, normal, c1 = obstacle
-            blocks.append((d.reshape(m, -1), normal.reshape(m, -1, 3), c1.reshape(m, -1, 3)))
-        elif self._count:  # every body–obstacle pair beyond reach
-            if not self._self_1.size:
-                return np.full((m, self._first.size), np.inf), np.zeros((m, self._first.size, n))
-            count = self._n_bodies * self._count
-            zeros = np.zeros((m, count, 3))
-            blocks.append((np.full((m, count), np.inf), zeros, zeros))
+        bounds: FloatArray | None = None  # the bounding spheres' gaps, if they decided
+        if self._count:
+            d, normal, c1 = self._obstacle_pairs(start, u, times, reach)
+            if normal is None or c1 is None:  # every body–obstacle pair beyond reach
+                bounds = d.reshape(m, -1)
+                if not self._self_1.size:
+                    return (
+                        np.full((m, self._first.size), np.inf),
+                        np.zeros((m, self._first.size, n)),
+                        self._lower_bounds(bounds),
+                    )
+                zeros = np.zeros((m, bounds.shape[1], 3))
+                blocks.append((np.full_like(bounds, np.inf), zeros, zeros))
+            else:
+                blocks.append((d.reshape(m, -1), normal.reshape(m, -1, 3), c1.reshape(m, -1, 3)))
         found = None
         if self._self_1.size:
             one, two = self._self_1, self._self_2
@@ -501,8 +508,14 @@ class FastPairs:
             distance, normal, c1 = (
                 np.concatenate(parts, axis=1) for parts in zip(*blocks, strict=True)
             )
+        lower = distance
+        if bounds is not None:
+            lower = distance.copy()
+            lower[:, : bounds.shape[1]] = bounds
+        lower = self._lower_bounds(lower)
         if not gradients:
-            return np.where(distance <= reach, distance, np.inf), np.zeros((*distance.shape, n))
+            near = np.where(distance <= reach, distance, np.inf)
+            return near, np.zeros((*distance.shape, n)), lower
         far = ~(distance <= reach)  # NaN too
         beyond = bool(far.any())
         if beyond:
@@ -521,4 +534,8 @@ class FastPairs:
             gradient[:, count - self._self_2.size :] += both[:, count:]
         if beyond:
             gradient[far] = 0.0
-        return distance, gradient
+        return distance, gradient, lower
+
+    def _lower_bounds(self, lower: FloatArray) -> FloatArray:
+        """``-inf`` on the coal pairs, which this does not compute."""
+        return np.where(self.coal_pairs, -np.inf, lower) if self.has_coal_pairs else lower

@@ -20,6 +20,7 @@ exact: a pair whose distance exceeds ``reach`` reads ``inf`` (gradient zero). Ot
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib.util import find_spec
@@ -59,10 +60,16 @@ class Distances(NamedTuple):
         distance: d per pair [m] (negative: overlap; ``inf`` where the broad phase skipped
             the pair), ``(P,)``.
         gradient: ∇d per pair, ``(P, n)`` (zero where skipped).
+        separation: Per pair, the lower bound of d that the broad phase compares with the
+            scene's reach (a pair whose bound exceeds it reads ``inf``), ``(P,)``: on the fast
+            path d itself (or, where the bounding spheres put every body–obstacle pair beyond
+            reach, their gaps), on coal's the bounding spheres' gap; ``inf`` for the pairs
+            never reported (a fixed body and a fixed obstacle).
     """
 
     distance: FloatArray
     gradient: FloatArray
+    separation: FloatArray
 
 
 @dataclass
@@ -193,8 +200,7 @@ class CollisionScene:
         if self._fast_pairs is not None and not self._fast_pairs.has_coal_pairs:
             configurations = np.atleast_2d(np.asarray(q, dtype=float))
             times = np.broadcast_to(np.asarray(t, dtype=float), (configurations.shape[0],))
-            exact = self._fast(configurations, times, gradients=False, reach=np.inf)[0]
-            exact[:, self._constant] = np.inf
+            exact = self._fast(configurations, times, gradients=False, reach=np.inf)[2]
             return np.min(exact, axis=1, initial=np.inf)
         configurations = np.atleast_2d(np.asarray(q, dtype=float))
         m = configurations.shape[0]
@@ -235,7 +241,7 @@ class CollisionScene:
 
         Returns:
             Distances of shape ``(P,)`` (one configuration) or ``(m, P)``, gradients with a
-            trailing ``n``.
+            trailing ``n``; NaN at a configuration or time that is not finite.
         """
         configurations = np.asarray(q, dtype=float)
         if configurations.ndim == 1:
@@ -245,16 +251,21 @@ class CollisionScene:
         if times.shape != (m,):
             times = np.broadcast_to(times, (m,))
         if self._fast_pairs is not None:
-            distance, gradient = self._fast(configurations, times, gradients)
+            distance, gradient, separation = self._fast(configurations, times, gradients)
         else:
-            distance, gradient = self._coal_distances(
+            distance, gradient, separation = self._coal_distances(
                 configurations, times, gradients, ~self._constant
             )
         if self._constant.any():
             distance[:, self._constant], gradient[:, self._constant] = np.inf, 0.0
+        if not math.isfinite(np.add.reduce(configurations, None) + np.add.reduce(times, None)):
+            # A configuration or time that is not finite has no distance (the broad phase
+            # would read it as beyond reach): NaN, so that nobody takes it for clear.
+            unknown = ~(np.isfinite(configurations).all(axis=1) & np.isfinite(times))
+            distance[unknown], gradient[unknown], separation[unknown] = np.nan, np.nan, np.nan
         if np.ndim(q) == 1:
-            return Distances(distance[0], gradient[0])
-        return Distances(distance, gradient)
+            return Distances(distance[0], gradient[0], separation[0])
+        return Distances(distance, gradient, separation)
 
     def _fast(
         self,
@@ -262,17 +273,25 @@ class CollisionScene:
         times: FloatArray,
         gradients: bool,
         reach: float | None = None,
-    ) -> tuple[FloatArray, FloatArray]:
-        """The closed-form pairs batched, the box pairs by coal (reach: default the scene's)."""
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The closed-form pairs batched, the box pairs by coal (reach: default the scene's).
+
+        Distances ``(m, P)``, gradients ``(m, P, n)`` and the separations ``(m,)``.
+        """
         assert self._fast_pairs is not None
-        distance, gradient = self._fast_pairs.distances(
+        distance, gradient, lower = self._fast_pairs.distances(
             configurations, times, gradients, float(self.reach if reach is None else reach)
         )
-        boxes = self._fast_pairs.coal_pairs
         if self._fast_pairs.has_coal_pairs:
-            by_coal = self._coal_distances(configurations, times, gradients, boxes)
+            boxes = self._fast_pairs.coal_pairs
+            by_coal = self._coal_distances(configurations, times, gradients, boxes, lower)
             distance[:, boxes], gradient[:, boxes] = by_coal[0][:, boxes], by_coal[1][:, boxes]
-        return distance, gradient
+            return distance, gradient, by_coal[2]
+        return distance, gradient, self._separation(lower)
+
+    def _separation(self, lower: FloatArray) -> FloatArray:
+        """The lower bounds ``(m, P)``, ``inf`` on the pairs never reported."""
+        return np.where(self._constant, np.inf, lower) if self._constant.any() else lower
 
     def _coal_distances(
         self,
@@ -280,8 +299,13 @@ class CollisionScene:
         times: FloatArray,
         gradients: bool,
         candidates: FloatArray,
-    ) -> tuple[FloatArray, FloatArray]:
-        """coal, pair by pair, for the ``candidates`` ``(P,)`` the bounding spheres keep."""
+        lower: FloatArray | None = None,
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """coal, pair by pair, for the ``candidates`` ``(P,)`` the bounding spheres keep.
+
+        Distances, gradients and the separations ``(m, P)``: the spheres' gaps of the
+        candidates, ``lower`` of the others (the fast path's pairs; without it ``inf``).
+        """
         coal = self._coal
         m, n = configurations.shape[0], self.bodies.n_joints
         body_rotations, body_positions = self.bodies.placements(configurations)
@@ -352,7 +376,8 @@ class CollisionScene:
                 p2 = np.asarray(self._result.getNearestPoint2(), dtype=float)
                 row += normal @ self.bodies.point_jacobian(configurations[j], pair.other, p2)
             gradient[j, index] = row
-        return distance, gradient
+        bound = np.where(candidates, gap, np.inf if lower is None else lower)
+        return distance, gradient, self._separation(bound)
 
 
 def _centres(rotations: FloatArray, positions: FloatArray, local: FloatArray) -> FloatArray:

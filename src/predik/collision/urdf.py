@@ -38,6 +38,7 @@ from typing import Any, Literal
 import numpy as np
 
 from ..exceptions import InvalidInputError, RobotModelError
+from ..robots.chain import JointChain
 from ..robots.pinocchio import PinocchioRobot, _is_mimic
 from ..validation import FloatArray
 from .bodies import IntArray
@@ -108,6 +109,7 @@ class UrdfBodies:
         self._slot = np.searchsorted(self._placing, self._joint)
         self._placing_joints = [int(j) for j in self._placing]
         self._mimic = any(_is_mimic(self._model, j) for j in range(1, self._model.njoints))
+        self._chain = None if self._mimic else JointChain(self._model)
         mask = np.zeros((len(self.names), self.n_joints), dtype=bool)
         for b, joint in enumerate(self._joint):
             for support in self._model.supports[int(joint)]:
@@ -146,14 +148,27 @@ class UrdfBodies:
 
         The rows ``(m, 12, n)`` are J_v, then ε J_ω (row jk: Σ_i ε_ijk J_ωi, for
         :meth:`normal_jacobians`). One ``computeJointJacobians`` per configuration (it runs
-        the forward kinematics too); the last configurations' result is kept for the next
-        call at the same q.
+        the forward kinematics too), or from :data:`BATCHED_FROM` configurations on, the same
+        numbers by :class:`~predik.robots.chain.JointChain` for all of them at once (reading
+        Pinocchio's results costs more per configuration than its call); the last
+        configurations' result is kept for the next call at the same q.
         """
-        pin = self._pin
         configurations = np.atleast_2d(np.asarray(q, dtype=float))
         key = (configurations.shape, configurations.tobytes())
         if key == self._kinematics_at:
             return self._kinematics_cache
+        if self._chain is not None and configurations.shape[0] >= BATCHED_FROM:
+            every = self._chain.frames(configurations)
+            frames, twists = every[:, self._placing], self._chain.world_jacobians(every)
+        else:
+            frames, twists = self._pinocchio_kinematics(configurations)
+        rows = np.concatenate((twists[:, :3], _LEVI_CIVITA_ROWS @ twists[:, 3:]), axis=1)
+        self._kinematics_at, self._kinematics_cache = key, (frames, twists, rows)
+        return frames, twists, rows
+
+    def _pinocchio_kinematics(self, configurations: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The placing joints' frames and the world Jacobians by Pinocchio, one by one."""
+        pin = self._pin
         pins = self.robot.to_configuration(configurations)
         frames = np.empty((len(pins), self._placing.size, 4, 4))
         twists = np.empty((len(pins), 6, self.n_joints))
@@ -166,10 +181,8 @@ class UrdfBodies:
             placements = data.oMi.tolist()
             frames[i, start:] = [placements[joint].np for joint in placing[start:]]
             twists[i] = data.J
-        rows = np.concatenate((twists[:, :3], _LEVI_CIVITA_ROWS @ twists[:, 3:]), axis=1)
-        self._kinematics_at, self._kinematics_cache = key, (frames, twists, rows)
         self._jacobians_at = b""  # self._data now holds these configurations' last one
-        return frames, twists, rows
+        return frames, twists
 
     def placements(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
         """World rotations ``(..., B, 3, 3)`` and positions ``(..., B, 3)`` of the bodies."""
@@ -276,7 +289,7 @@ class UrdfBodies:
         return twists
 
     def lever_bounds(self) -> FloatArray | None:
-        """|∂p/∂q_l| per joint, for every point of every body: None unless all joints turn.
+        """|∂p/∂q_l| per body and joint ``(B, n)``, for every point: None unless all joints turn.
 
         The distance from joint l's origin to a point of a body it moves is at most the sum of
         the joint offsets along the chain between them plus the point's distance from its own
@@ -294,7 +307,7 @@ class UrdfBodies:
             shape.computeLocalAABB()
             centre = self._local[b, :3, :3] @ np.asarray(shape.aabb_center) + self._local[b, :3, 3]
             reach.append(float(np.linalg.norm(centre)) + float(shape.aabb_radius))
-        levers = np.zeros(self.n_joints)
+        levers = np.zeros((len(self.names), self.n_joints))
         for joint in range(1, model.njoints):
             column = int(model.joints[joint].idx_v)
             for b, parent in enumerate(self._joint):
@@ -302,8 +315,7 @@ class UrdfBodies:
                 if joint not in chain:
                     continue
                 between = chain[chain.index(joint) + 1 :]
-                bound = sum(offsets[j] for j in between) + reach[b]
-                levers[column] = max(levers[column], bound)
+                levers[b, column] = sum(offsets[j] for j in between) + reach[b]
         return levers
 
     def _self_pairs(self) -> tuple[tuple[int, int], ...]:
@@ -392,6 +404,12 @@ def _bounding_capsule(link: str, members: list[Any]) -> tuple[Any, FloatArray]:
     shape = coal.Capsule(radius, length) if length > 1e-9 else coal.Sphere(radius)
     return shape, frame
 
+
+BATCHED_FROM = 4
+"""From this many configurations on, :class:`UrdfBodies` computes their kinematics batched
+(:class:`~predik.robots.chain.JointChain`) rather than by Pinocchio one by one: the two agree to
+rounding (tests/test_chain.py), the batched one costs about the same for one configuration as
+for ten (docs/performance.md#obstacles)."""
 
 _LEVI_CIVITA = np.zeros((3, 3, 3))
 _LEVI_CIVITA[0, 1, 2] = _LEVI_CIVITA[1, 2, 0] = _LEVI_CIVITA[2, 0, 1] = 1.0

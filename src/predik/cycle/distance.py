@@ -74,9 +74,21 @@ class DistanceRows(CycleRows):
         self.instants: FloatArray = np.unique(extra)
         self._model: PredictionModel | None = None
         lever_bounds = getattr(scene.bodies, "lever_bounds", None)
-        self._levers: FloatArray | None = None if lever_bounds is None else lever_bounds()
-        self._body_factor = 2.0 if scene.self_collision and scene.bodies.self_pairs else 1.0
-        self._obstacle_speed = max((o.speed_bound for o in scene.obstacles), default=0.0)
+        levers = None if lever_bounds is None else lever_bounds()  # (B, n) or None
+        # Per pair: how far its two objects can have come closer, per radian of each joint
+        # (both bodies' levers for a self pair) and per second (the obstacle's speed bound).
+        # The columns: the n joints [m/rad], then the time [m/s]; None: no certificates.
+        self._levers: FloatArray | None = None
+        if levers is not None:
+            self._levers = np.array(
+                [
+                    [
+                        *(levers[p.body] + (0.0 if p.other is None else levers[p.other])),
+                        0.0 if p.obstacle is None else scene.obstacles[p.obstacle].speed_bound,
+                    ]
+                    for p in scene.pairs
+                ]
+            ).reshape(scene.n_pairs, scene.bodies.n_joints + 1)
 
     def __repr__(self) -> str:
         return (
@@ -113,25 +125,23 @@ class DistanceRows(CycleRows):
         self._to_steps = np.linalg.inv(self._F[:c])
         self._times, self._model = self.times(model), model
         self._soft = self.soft(model)
+        self._blocks = self._F[:, None, :, None]  # (r, 1, c, 1): F_0c's row of each instant
+        self._every = np.arange(self._times.size)
+        self._picks = self._every[:, None]
         rows = self._times.size
-        self._written = np.ones(rows, dtype=bool)  # instants whose matrix may hold nonzeros
-        # Per instant, the last cycle that found no pair within reach: where, when, its gaps.
-        self._points = np.zeros((rows, model.n_joints))
-        self._at = np.zeros(rows)
-        self._gaps = np.full(rows, -np.inf)
+        self._written = self._every  # instants whose matrix may hold nonzeros
+        # Per instant, the last cycle that found no pair within reach: where and when (q, t),
+        # and per pair how much closer its objects may come before one is within reach.
+        self._certified_at = np.zeros((rows, model.n_joints + 1))
+        self._slack = np.full((rows, self.scene.n_pairs), -np.inf)
 
-    def linearization_points(
-        self, cycle: Cycle, model: PredictionModel, free: FloatArray | None = None
-    ) -> FloatArray:
-        """q̂_i at the control instants, then q̌(τ) at the further instants, ``(r, n)``.
-
-        ``free``: the positions without input at the row instants, L ξ0, if already at hand.
-        """
+    def linearization_points(self, cycle: Cycle, model: PredictionModel) -> FloatArray:
+        """q̂_i at the control instants, then q̌(τ) at the further instants, ``(r, n)``."""
         self._prepare(model)
         c = model.grid.n_control
         if not self.instants.size:
             return np.asarray(cycle.linearization)
-        free = self._L @ cycle.state.T if free is None else free  # (r, n): q without input
+        free = self._L @ cycle.state.T  # (r, n): q without input
         steps = self._to_steps @ (cycle.linearization - free[:c])  # û, (c, n)
         return np.vstack((cycle.linearization, free[c:] + self._F[c:] @ steps))
 
@@ -157,51 +167,61 @@ class DistanceRows(CycleRows):
         (:meth:`_clear_instants`), the scene is not asked about it again.
         """
         self._prepare(model)
-        out.upper[:] = np.inf  # the workspace writes the changing rows' bounds every cycle
+        # The workspace writes the changing rows' bounds every cycle: all are rewritten here.
+        out.upper[:] = np.inf
+        out.lower[:] = -np.inf
         per, n, c = self.pairs_per_instant, model.n_joints, model.grid.n_control
-        free = self._L @ cycle.state.T  # (r, n): q without input at the row instants
-        points = self.linearization_points(cycle, model, free)  # (r, n)
-        times = cycle.time + self._times
-        lower = out.lower.reshape(-1, per)
+        points = self.linearization_points(cycle, model)  # (r, n)
+        where = np.empty((self._times.size, n + 1))  # (q, t) of each instant
+        where[:, :n], where[:, n] = points, cycle.time + self._times
         A = out.A.reshape(-1, per, c, n)
-        asked = np.flatnonzero(~self._clear_instants(points, times))
-        near = asked[:0]
-        if asked.size:
-            found = self.scene.distances(points[asked], times[asked])  # (a, P), (a, P, n)
-            within = np.isfinite(found.distance).any(axis=1)
+        if self._written.size:
+            A[self._written] = 0.0
+        if self._clear_instants(where).all():
+            self._written = self._written[:0]
+            return
+        # One instant's certificate has run out: the scene is asked about every instant,
+        # which renews all certificates at once (a batched evaluation costs about the same
+        # for one configuration as for all, so the asking cycles become fewer).
+        asked = self._every
+        found = self.scene.distances(points[asked], where[asked, n])  # (a, P), (a, P, n)
+        within = np.isfinite(found.distance).any(axis=1)
+        distance, gradient = found.distance, found.gradient
+        if within.all():
+            near = asked
+        else:  # certify the others: where they are now, their pairs' lower bounds
             clear, near = asked[~within], asked[within]
-            self._gaps[near] = -np.inf
-            if clear.size:  # certify them: their gaps now, where they are now
-                self._points[clear], self._at[clear] = points[clear], times[clear]
-                self._gaps[clear] = self.scene.separations(points[clear], times[clear])
-            if near.size:
-                distance, gradient = found.distance[within], found.gradient[within]
-                nearest = np.argsort(distance, axis=1)[:, :per]  # (b, per)
-                picks = np.arange(near.size)[:, None]
-                distance, gradient = distance[picks, nearest], gradient[picks, nearest]
-                # Pairs beyond reach have distance inf and a zero gradient (the scene's
-                # contract): their rows read lower = −inf, rows the solver ignores.
-                A[near] = self._F[near, None, :, None] * gradient[:, :, None, :]
-                slack = (gradient @ (points[near] - free[near])[:, :, None])[..., 0]  # ∇dᵀ(q̂ − Lξ0)
-                lower[near] = self.margin - distance + slack
-        empty = np.ones(self._times.size, dtype=bool)
-        empty[near] = False
-        lower[empty] = -np.inf
-        stale = empty & self._written
-        if stale.any():
-            A[stale] = 0.0
-        self._written = ~empty
+            self._certified_at[clear] = where[clear]
+            self._slack[clear] = found.separation[~within] - self.scene.reach
+            distance, gradient = distance[within], gradient[within]
+        self._slack[near] = -np.inf
+        self._written = near
+        if not near.size:
+            return
+        if per < distance.shape[1]:  # the nearest pairs of each instant
+            nearest = np.argsort(distance, axis=1)[:, :per]  # (b, per)
+            picks = self._picks[: nearest.shape[0]]
+            distance, gradient = distance[picks, nearest], gradient[picks, nearest]
+        # Pairs beyond reach have distance inf and a zero gradient (the scene's contract):
+        # their rows read lower = −inf, rows the solver ignores.
+        A[near] = self._blocks[near] * gradient[:, :, None, :]
+        offset = points[near] - self._L[near] @ cycle.state.T  # q̂ − L ξ0, (b, n)
+        slack = (gradient @ offset[:, :, None])[..., 0]  # ∇dᵀ(q̂ − L ξ0)
+        out.lower.reshape(-1, per)[near] = self.margin - distance + slack
 
-    def _clear_instants(self, points: FloatArray, times: FloatArray) -> np.ndarray:
+    def _clear_instants(self, where: FloatArray) -> np.ndarray:
         """The instants at which no pair can be within reach, by the last cycle that found none.
 
-        A body point moves by at most Σ_l R_l |Δq_l| (the bodies' lever bounds R), an
-        obstacle by its speed bound times the time between, so every pair's bounding-sphere
-        gap is at least its gap then minus both (twice the first between two bodies): where
-        that exceeds the reach, the scene would find nothing within reach.
+        A point of body b moves by at most Σ_l R_bl |Δq_l| (the bodies' lever bounds R), an
+        obstacle by its speed bound times the time between, so every pair's lower bound (the
+        scene's ``separation``: its distance, or its bounding spheres' gap) is at least its
+        bound then minus both (both bodies' for a self pair): where that still exceeds the
+        reach for every pair, the scene would find nothing within reach.
+
+        Args:
+            where: Each instant's configuration and time ``(r, n + 1)``.
         """
         if self._levers is None:
             return np.zeros(self._times.size, dtype=bool)
-        moved = self._body_factor * (np.abs(points - self._points) @ self._levers)
-        moved += self._obstacle_speed * np.abs(times - self._at)
-        return np.asarray(self._gaps - moved > self.scene.reach)
+        moved = np.abs(where - self._certified_at) @ self._levers.T  # (r, P)
+        return np.asarray((moved < self._slack).all(axis=1))

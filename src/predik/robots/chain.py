@@ -1,0 +1,136 @@
+r"""Forward kinematics and world Jacobians of many configurations at once, in NumPy.
+
+The optimised twin of Pinocchio's ``computeJointJacobians`` for the collision bodies
+(:class:`~predik.collision.urdf.UrdfBodies`), which need every joint's placement and world
+Jacobian at each of a cycle's predicted configurations. Pinocchio computes one configuration
+in a microsecond or so, but reading its results into NumPy costs several more per
+configuration; here the configurations go through the chain together, so the cost hardly
+grows with their number. Pinocchio stays the reference: the tests compare the two.
+
+Every joint j (single-axis, as :class:`~predik.robots.pinocchio.PinocchioRobot` admits) moves
+its frame relative to its parent's by the constant placement :math:`P_j` followed by its motion
+about or along the unit axis a (its motion subspace in its own frame):
+
+.. math::  {}^{0}M_j(q) = {}^{0}M_{\lambda(j)}\; P_j\; X_j(q_j), \qquad
+    X_j(q) = C_j + \cos q\,A_j + \sin q\,B_j + q\,D_j,
+
+with, for a revolute (or continuous) joint and K = [a]×, Rodrigues' :math:`R = I + \sin q\,K +
+(1 - \cos q)K^2`: :math:`C = \mathrm{diag}(I + K^2, 1)`, :math:`A = \mathrm{diag}(-K^2, 0)`,
+:math:`B = \mathrm{diag}(K, 0)`, D = 0; for a prismatic joint C = I, A = B = 0 and D the
+translation a. The world Jacobian (Pinocchio's ``data.J``: each joint's twist at the world
+origin, world axes) has the column :math:`(o_j \times \omega_j,\ \omega_j)`, ω_j = R_j a, for a
+revolute joint and :math:`(R_j a,\ 0)` for a prismatic one.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..exceptions import RobotModelError
+from ..validation import FloatArray
+
+
+class JointChain:
+    """Every joint's world placement and Jacobian, batched over configurations.
+
+    Args:
+        model: A Pinocchio model whose joints each have one velocity coordinate (mimic joints
+            are refused: their motion follows another joint's, which this does not model).
+    """
+
+    def __init__(self, model: Any) -> None:
+        import pinocchio as pin
+
+        count = int(model.njoints)
+        self.n_joints = int(model.nv)
+        self.parents = [int(model.parents[j]) for j in range(count)]
+        self.columns = np.zeros(count, dtype=int)  # joint j's column in q (its velocity index)
+        basis = np.zeros((count, 4, 4, 4))  # per joint: P C, P A, P B, P D (rows of 4 × 4)
+        basis[0, 0] = np.eye(4)  # the universe: the identity, whatever q
+        self._revolute = np.zeros(count, dtype=bool)
+        self._axes = np.zeros((count, 3))
+        data = model.createData()
+        pin.computeJointJacobians(model, data, pin.neutral(model))
+        for j in range(1, count):
+            joint = model.joints[j]
+            if int(joint.nv) != 1 or "Mimic" in joint.shortname():
+                raise RobotModelError(
+                    f"joint {model.names[j]!r} ({joint.shortname()}) is not a single-axis "
+                    "joint of its own; its kinematics need Pinocchio"
+                )
+            self.columns[j] = int(joint.idx_v)
+            local = pin.getJointJacobian(model, data, j, pin.ReferenceFrame.LOCAL)
+            subspace = np.asarray(local, dtype=float).reshape(6, -1)[:, self.columns[j]]
+            linear, angular = subspace[:3], subspace[3:]
+            motion = np.zeros((4, 4, 4))  # C, A, B, D
+            if np.linalg.norm(angular) > 0.5:  # revolute: a unit axis through the origin
+                axis = angular / np.linalg.norm(angular)
+                K = _skew(axis)
+                motion[0, :3, :3], motion[0, 3, 3] = np.eye(3) + K @ K, 1.0
+                motion[1, :3, :3], motion[2, :3, :3] = -K @ K, K
+                self._revolute[j] = True
+            else:  # prismatic
+                axis = linear / np.linalg.norm(linear)
+                motion[0] = np.eye(4)
+                motion[3, :3, 3] = axis
+            self._axes[j] = axis
+            basis[j] = np.asarray(model.jointPlacements[j].homogeneous) @ motion
+        self._basis = basis.reshape(count, 4, 16)
+        self._count = count
+        self._serial = all(self.parents[j] == j - 1 for j in range(1, count))  # one branch
+
+    def frames(self, q: FloatArray) -> FloatArray:
+        """The joints' world placements ``(m, J, 4, 4)`` (joint 0, the universe: identity).
+
+        Args:
+            q: Configurations ``(m, n)`` in predik's coordinates (a continuous joint's angle).
+        """
+        m, count = q.shape[0], self._count
+        angles = q[:, self.columns[1:]]  # (m, J - 1)
+        weights = np.empty((m, count - 1, 1, 4))  # 1, cos q, sin q, q
+        weights[..., 0, 0] = 1.0
+        np.cos(angles, out=weights[..., 0, 1])
+        np.sin(angles, out=weights[..., 0, 2])
+        weights[..., 0, 3] = angles
+        frames = np.empty((m, count, 4, 4))
+        frames[:, 0] = np.eye(4)
+        # P_j X_j(q_j), then the products along the chain
+        frames[:, 1:] = (weights @ self._basis[1:]).reshape(m, count - 1, 4, 4)
+        if self._serial:  # oM_j = X_1 … X_j: prefix products, log2(J) batched steps
+            step = 1
+            while step < count - 1:
+                frames[:, 1 + step :] = frames[:, 1 : count - step] @ frames[:, 1 + step :]
+                step *= 2
+        else:
+            parents = self.parents
+            for j in range(2, count):
+                if parents[j]:
+                    frames[:, j] = frames[:, parents[j]] @ frames[:, j]
+        return frames
+
+    def world_jacobians(self, frames: FloatArray) -> FloatArray:
+        """Pinocchio's ``data.J`` of each configuration, ``(m, 6, n)``, from :meth:`frames`."""
+        m = frames.shape[0]
+        axes = (frames[:, 1:, :3, :3] @ self._axes[1:, :, None])[..., 0]  # (m, J - 1, 3): R_j a
+        origins = frames[:, 1:, :3, 3]
+        skew = (origins @ _SKEW).reshape(*origins.shape, 3)  # [o_j]×
+        moment = (skew @ axes[..., None])[..., 0]  # o_j × ω_j
+        jacobians = np.zeros((m, 6, self.n_joints))
+        revolute, columns = self._revolute[1:], self.columns[1:]
+        if revolute.all():
+            jacobians[:, :3, columns] = moment.transpose(0, 2, 1)
+            jacobians[:, 3:, columns] = axes.transpose(0, 2, 1)
+        else:
+            linear = np.where(revolute[:, None], moment, axes)
+            jacobians[:, :3, columns] = linear.transpose(0, 2, 1)
+            jacobians[:, 3:, columns] = (axes * revolute[:, None]).transpose(0, 2, 1)
+        return jacobians
+
+
+def _skew(a: FloatArray) -> FloatArray:
+    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+
+
+_SKEW = np.array([_skew(e).ravel() for e in np.eye(3)])  # o @ _SKEW: [o]× flattened, (3, 9)
