@@ -524,3 +524,19 @@ def test_distances_at_a_nan_configuration_or_time_are_nan(fast: bool) -> None:
     assert np.isnan(found.gradient[1:]).all()
     assert np.isnan(found.separation[1:]).all()
     assert found.distance[0, 0] == pytest.approx(1.5 - 0.05 - 0.1, abs=1e-9)
+
+
+def test_lever_bounds_of_the_wrong_shape_are_refused() -> None:
+    """Bodies whose lever bounds are one number per joint (not per body and joint) would
+    certify instants with the wrong levers, silently."""
+    from predik.cycle.distance import DistanceRows
+    from predik.exceptions import InvalidInputError
+    from predik.robots.planar import PlanarArm
+
+    class PerJoint(PlanarLinks):
+        def lever_bounds(self) -> np.ndarray:
+            return super().lever_bounds().max(axis=0)
+
+    scene = CollisionScene(PerJoint(PlanarArm([1.0, 1.0]), 0.05), [Sphere([0, 1.5], 0.1)])
+    with pytest.raises(InvalidInputError, match=r"one row per body .* \(2, 2\), got shape \(2,\)"):
+        DistanceRows(scene, 0.02)

@@ -373,10 +373,6 @@ class FastPairs:
         self._both = np.concatenate((self._first, self._self_2))
         body_radius = segments.radius
         self._self_radius = (body_radius[self._self_1], body_radius[self._self_2])
-        half = 0.5 * np.linalg.norm(segments.end - segments.start, axis=1)  # (B,)
-        obstacle_half = 0.5 * np.linalg.norm(end - start, axis=1)  # (O,)
-        self._bounded = bool(count) and not self._plane.size
-        self._sphere_sums = (half + body_radius)[:, None] + (obstacle_half + radius)[None, :]
         self._bodies_radius = segments.radius[:, None]  # (B, 1)
         # (B, 1): 1/‖u‖² of the rigid axes, 0 for a sphere
         self._inverse_square = _inverse_square(segments.end - segments.start)[:, None]
@@ -396,22 +392,11 @@ class FastPairs:
         return positions
 
     def _obstacle_pairs(
-        self, start: FloatArray, u: FloatArray, times: FloatArray, reach: float
-    ) -> tuple[FloatArray, FloatArray | None, FloatArray | None]:
-        """The body–obstacle pairs' d ``(m, B, O)``, n and c₁ ``(m, B, O, 3)``.
-
-        Where every pair is beyond ``reach`` by the bounding spheres (a body's about its
-        axis' midpoint, radius half its length plus its own; a sphere's or capsule obstacle's
-        alike), which is then the whole broad phase: the spheres' gaps, lower bounds of d,
-        and None for n and c₁.
-        """
+        self, start: FloatArray, u: FloatArray, times: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """The body–obstacle pairs' d ``(m, B, O)``, n and c₁ ``(m, B, O, 3)``."""
         m, n_bodies = start.shape[0], self._n_bodies
         origins = self.obstacle_positions(times)  # (m or 1, O, 3)
-        if self._bounded:  # no half-space: try the bounding spheres first
-            offset = origins[:, None] - (start + 0.5 * u)[:, :, None]  # (m, B, O, 3)
-            gap = np.sqrt(_dot(offset, offset)) - self._sphere_sums
-            if (gap > reach).all():
-                return gap, None, None
         p0, axis = start[:, :, None], u[:, :, None]  # (m, B, 1, 3)
         r1 = self._bodies_radius
         parts = []
@@ -456,13 +441,14 @@ class FastPairs:
     def distances(
         self, q: FloatArray, times: FloatArray, gradients: bool, reach: float
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Distances ``(m, P)``, gradients ``(m, P, n)`` and lower bounds ``(m, P)``.
+        """Distances ``(m, P)``, gradients ``(m, P, n)`` and the distances before ``reach``.
 
-        Pairs farther than ``reach`` read ``inf`` with a zero gradient; the lower bounds are
-        the distances before that (the bounding spheres' gaps where those skipped every
-        body–obstacle pair). The coal pairs read ``inf``, zero and ``-inf``. The gradient takes
-        the Jacobians at the axis points c₁, c₂ rather than the witness points: they differ
-        by a multiple of n, which the rigid motion's nᵀ J does not see.
+        Pairs farther than ``reach`` read ``inf`` with a zero gradient (every distance is
+        computed, so this broad phase is exact); the third array keeps their distances, the
+        lower bounds the certificates of :class:`~predik.cycle.distance.DistanceRows` need.
+        The coal pairs read ``inf``, zero and ``-inf``. The gradient takes the Jacobians at
+        the axis points c₁, c₂ rather than the witness points: they differ by a multiple of n,
+        which the rigid motion's nᵀ J does not see.
         """
         m, n = q.shape[0], self.bodies.n_joints
         if self._axes is not None:
@@ -473,21 +459,9 @@ class FastPairs:
             end = place(rotations, positions, self.segments.end)
         u = end - start
         blocks: list[tuple[FloatArray, FloatArray, FloatArray]] = []
-        bounds: FloatArray | None = None  # the bounding spheres' gaps, if they decided
         if self._count:
-            d, normal, c1 = self._obstacle_pairs(start, u, times, reach)
-            if normal is None or c1 is None:  # every body–obstacle pair beyond reach
-                bounds = d.reshape(m, -1)
-                if not self._self_1.size:
-                    return (
-                        np.full((m, self._first.size), np.inf),
-                        np.zeros((m, self._first.size, n)),
-                        self._lower_bounds(bounds),
-                    )
-                zeros = np.zeros((m, bounds.shape[1], 3))
-                blocks.append((np.full_like(bounds, np.inf), zeros, zeros))
-            else:
-                blocks.append((d.reshape(m, -1), normal.reshape(m, -1, 3), c1.reshape(m, -1, 3)))
+            d, normal, c1 = self._obstacle_pairs(start, u, times)
+            blocks.append((d.reshape(m, -1), normal.reshape(m, -1, 3), c1.reshape(m, -1, 3)))
         found = None
         if self._self_1.size:
             one, two = self._self_1, self._self_2
@@ -508,15 +482,10 @@ class FastPairs:
             distance, normal, c1 = (
                 np.concatenate(parts, axis=1) for parts in zip(*blocks, strict=True)
             )
-        lower = distance
-        if bounds is not None:
-            lower = distance.copy()
-            lower[:, : bounds.shape[1]] = bounds
-        lower = self._lower_bounds(lower)
-        if not gradients:
-            near = np.where(distance <= reach, distance, np.inf)
-            return near, np.zeros((*distance.shape, n)), lower
+        exact = self._lower_bounds(distance)
         far = ~(distance <= reach)  # NaN too
+        if not gradients or far.all():
+            return np.where(far, np.inf, distance), np.zeros((*distance.shape, n)), exact
         beyond = bool(far.any())
         if beyond:
             distance = np.where(far, np.inf, distance)
@@ -534,7 +503,7 @@ class FastPairs:
             gradient[:, count - self._self_2.size :] += both[:, count:]
         if beyond:
             gradient[far] = 0.0
-        return distance, gradient, lower
+        return distance, gradient, exact
 
     def _lower_bounds(self, lower: FloatArray) -> FloatArray:
         """``-inf`` on the coal pairs, which this does not compute."""

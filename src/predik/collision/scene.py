@@ -62,9 +62,8 @@ class Distances(NamedTuple):
         gradient: ∇d per pair, ``(P, n)`` (zero where skipped).
         separation: Per pair, the lower bound of d that the broad phase compares with the
             scene's reach (a pair whose bound exceeds it reads ``inf``), ``(P,)``: on the fast
-            path d itself (or, where the bounding spheres put every body–obstacle pair beyond
-            reach, their gaps), on coal's the bounding spheres' gap; ``inf`` for the pairs
-            never reported (a fixed body and a fixed obstacle).
+            path d itself, on coal's the bounding spheres' gap; ``inf`` for the pairs never
+            reported (a fixed body and a fixed obstacle).
     """
 
     distance: FloatArray

@@ -26,6 +26,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..collision.bodies import IntArray
 from ..collision.scene import CollisionScene
 from ..exceptions import InvalidInputError
 from ..model import PredictionModel
@@ -75,6 +76,12 @@ class DistanceRows(CycleRows):
         self._model: PredictionModel | None = None
         lever_bounds = getattr(scene.bodies, "lever_bounds", None)
         levers = None if lever_bounds is None else lever_bounds()  # (B, n) or None
+        shape = (len(scene.bodies.names), scene.bodies.n_joints)
+        if levers is not None and np.shape(levers) != shape:
+            raise InvalidInputError(
+                f"the bodies' lever_bounds() must be one row per body and one column per "
+                f"joint {shape}, got shape {np.shape(levers)}"
+            )
         # Per pair: how far its two objects can have come closer, per radian of each joint
         # (both bodies' levers for a self pair) and per second (the obstacle's speed bound).
         # The columns: the n joints [m/rad], then the time [m/s]; None: no certificates.
@@ -126,10 +133,9 @@ class DistanceRows(CycleRows):
         self._times, self._model = self.times(model), model
         self._soft = self.soft(model)
         self._blocks = self._F[:, None, :, None]  # (r, 1, c, 1): F_0c's row of each instant
-        self._every = np.arange(self._times.size)
-        self._picks = self._every[:, None]
+        self._picks = np.arange(self._times.size)[:, None]
         rows = self._times.size
-        self._written = self._every  # instants whose matrix may hold nonzeros
+        self._written = True  # whether the rows' matrix may hold nonzeros
         # Per instant, the last cycle that found no pair within reach: where and when (q, t),
         # and per pair how much closer its objects may come before one is within reach.
         self._certified_at = np.zeros((rows, model.n_joints + 1))
@@ -175,28 +181,28 @@ class DistanceRows(CycleRows):
         where = np.empty((self._times.size, n + 1))  # (q, t) of each instant
         where[:, :n], where[:, n] = points, cycle.time + self._times
         A = out.A.reshape(-1, per, c, n)
-        if self._written.size:
-            A[self._written] = 0.0
         if self._clear_instants(where).all():
-            self._written = self._written[:0]
+            if self._written:
+                A[...], self._written = 0.0, False
             return
         # One instant's certificate has run out: the scene is asked about every instant,
         # which renews all certificates at once (a batched evaluation costs about the same
         # for one configuration as for all, so the asking cycles become fewer).
-        asked = self._every
-        found = self.scene.distances(points[asked], where[asked, n])  # (a, P), (a, P, n)
+        found = self.scene.distances(points, where[:, n])  # (r, P), (r, P, n)
         within = np.isfinite(found.distance).any(axis=1)
+        near: slice | IntArray = slice(None)  # every instant, or those with a pair within reach
         distance, gradient = found.distance, found.gradient
-        if within.all():
-            near = asked
-        else:  # certify the others: where they are now, their pairs' lower bounds
-            clear, near = asked[~within], asked[within]
+        if not within.all():  # certify the others: where they are now, their pairs' bounds
+            clear = ~within
             self._certified_at[clear] = where[clear]
-            self._slack[clear] = found.separation[~within] - self.scene.reach
+            self._slack[clear] = found.separation[clear] - self.scene.reach
+            near = np.flatnonzero(within)
             distance, gradient = distance[within], gradient[within]
+            if self._written:
+                A[...] = 0.0
         self._slack[near] = -np.inf
-        self._written = near
-        if not near.size:
+        self._written = bool(distance.shape[0])
+        if not self._written:
             return
         if per < distance.shape[1]:  # the nearest pairs of each instant
             nearest = np.argsort(distance, axis=1)[:, :per]  # (b, per)
