@@ -252,6 +252,66 @@ def test_a_disc_standing_on_the_path_makes_the_task_wait_then_it_completes() -> 
     assert ignoring.metrics["clearance_min"] < 0.0
 
 
+def crossing_disc_centre(t: float) -> np.ndarray:
+    """``planar4-crossing``'s disc from its description: on the paper's circle (centre (0, 2),
+    radius 1) 30° ahead of the start until 1.2 s, then 0.5 m radially outward by 1.5 s at a
+    constant speed."""
+    radial = np.array([np.cos(np.pi / 6), np.sin(np.pi / 6)])
+    return np.array([0.0, 2.0]) + radial * (1.0 + 0.5 * np.clip((t - 1.2) / 0.3, 0.0, 1.0))
+
+
+@pytest.mark.slow
+def test_at_k1_the_task_waits_before_the_disc_by_task_scaling() -> None:
+    """``planar4-crossing`` at k = 1: the k = 1 plan may leave the previous prediction by
+    0.1 rad within the horizon, and the clock may lead the held end effector; the cycles that
+    cannot wait start again from the measurement (predik.controllers.predictive). Every sample
+    keeps 2 cm from the disc where it is, every cycle is nominal or scaled, the end effector
+    stands at the margin while the disc is on the path and finishes the circle once it has gone.
+    Without the restart 151 cycles relaxed the state bounds and the arm entered the disc."""
+    scenario = get_builtin("planar4-crossing")
+    result = simulate(
+        scenario.make_controller("predictive", 1),
+        scenario.initial_state(1),
+        scenario.run_duration,
+        collision=scenario.collision,
+    )
+    m, log = result.metrics, result.log
+    times = log.time[: len(log.positions)]
+    clearance = np.array(
+        [
+            disc_clearance(scenario.robot, q[None], crossing_disc_centre(t), 0.1)[0]
+            for q, t in zip(log.positions, times, strict=True)
+        ]
+    )
+    assert clearance.min() >= 0.02 - 1e-9  # measured 0.02 + 5e-10
+    assert m["clearance_min"] == pytest.approx(clearance.min(), abs=1e-9)
+    levels = m["levels"]
+    assert levels["soft_state"] == levels["task_relaxed"] == levels["fault"] == 0
+    assert levels["scaled"] > 500  # measured 947
+    # While the disc stands on the path the end effector waits at the margin: its tip 0.17 m
+    # (disc 0.1 + link 0.05 + margin 0.02) from the disc's centre, the task clock stopped.
+    standing = (times > 0.6) & (times < 1.2)
+    tips = np.array([scenario.robot.position(q) for q in log.positions[standing]])
+    gap = np.linalg.norm(tips - crossing_disc_centre(0.0), axis=1)
+    assert gap.min() >= 0.17 - 1e-9
+    assert gap.max() < 0.1701  # measured 0.17 + 1.2e-5 … 4.0e-5 (the link, not its tip, nearest)
+    clock = log.task_time[: len(log.positions)][standing]
+    assert np.ptp(clock) < 1e-4  # measured 1.4e-5 s over 0.6 s, at σ = 0.375 s
+    # The clock is set back only by first-order offsets: the rates stay near [0, 1], and the
+    # delay is the lost progress Σ (1 - rate) T; the circle is finished, 0.87 s late.
+    rates = log.time_scaling
+    assert rates.min() > -0.01  # measured -0.002
+    assert (rates <= 1.0).all()
+    delay = float(np.sum(1.0 - rates) * log.sample_time)
+    assert m["time_scaling"]["final_delay_s"] == pytest.approx(delay, abs=1e-9)
+    assert 0.8 < delay < 1.0
+    assert m["task_progress"] == pytest.approx(1.0)
+    assert m["task_error_max"] < 1e-4  # measured 8.0e-5 (k = 1 drift, docs/design.md)
+    # k = 1 bounds q and q̇ (the finite-difference q̈ is not bounded at k = 1).
+    assert m["violation"]["position"] < 1e-9
+    assert m["violation"]["velocity"] < 1e-9
+
+
 def _placements() -> st.SearchStrategy[tuple[float, float, float]]:
     """A disc somewhere left of the arm's base, where the paper's run moves its links."""
     return st.tuples(st.floats(-2.0, -0.6), st.floats(-0.2, 1.6), st.floats(0.05, 0.15))

@@ -275,7 +275,7 @@ class CollisionScene:
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """The closed-form pairs batched, the box pairs by coal (reach: default the scene's).
 
-        Distances ``(m, P)``, gradients ``(m, P, n)`` and the separations ``(m,)``.
+        Distances ``(m, P)``, gradients ``(m, P, n)`` and the separations ``(m, P)``.
         """
         assert self._fast_pairs is not None
         distance, gradient, lower = self._fast_pairs.distances(

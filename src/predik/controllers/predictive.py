@@ -9,6 +9,30 @@ Per cycle, with the measured state ξ0 and the previous cycle's prediction q̂:
 3. apply the plan's first input for one sample, and predict q̂ at T + b_i for the next cycle's
    linearisation (receding horizon).
 
+Waiting at k = 1 (beyond the paper; docs/obstacles.md, "planar4-crossing"). With task scaling,
+when a k = 1 cycle falls below the scaled level (its scaled QP has no solution, even with the
+task clock stopped), the cycle starts again from what is measured, as the first cycle does:
+
+- (33) and the cycle rows linearised at the measured configuration q0 at every control
+  instant. At k = 1 the input is the velocity and nothing bounds how far a plan departs from
+  the previous one, whose predictions q̂ may then lie 0.08 rad away (measured); rows
+  linearised there can exclude standing still, and the rows of different instants, linearised
+  at different q̂, let the plan claim progress the kinematics do not allow. At q0 the rows
+  judge standing still (u = 0, inside the box at k = 1, and within the rate rows of
+  ``rate_limit`` once the joints have stopped) exactly: it keeps every distance and bound row
+  the measured state keeps;
+- the task clock set back onto the end effector's place along the path, by the first-order
+  time offset τ = ẋ_d(σ)ᵀ e0 / ‖ẋ_d(σ)‖² of the error e0 = x_d(σ) ⊖ f(q0) (when the clock
+  leads; at most one sample). While the end effector is held (by a distance row, a bound), the
+  first-order k = 1 drift lets x_d(σ) run a few 1e-5 m ahead of it, into the place it is
+  kept from; the CLIK term then pulls it there, which no s ≥ 0 can undo. With the clock on the
+  end effector the CLIK term only pulls it back onto the path (normal to it, a small
+  correction beside standing still).
+
+The rest of that stretch of fallback cycles is solved the same way, until a cycle is nominal
+again (alternating with rows linearised at q̂ gave a limit cycle, measured). The sample's
+progress rate is then s_1 − τ/T, slightly negative where the clock was set back.
+
 The QP is built by :class:`~predik.cycle.builder.CycleQPBuilder` (pure, allocating: what
 :meth:`PredictiveController.build` returns) and written in place by
 :class:`~predik.cycle.workspace.CycleWorkspace` (the default; ``workspace=False`` runs the plain
@@ -27,7 +51,7 @@ from numpy.typing import ArrayLike
 from ..costs.base import Cost
 from ..costs.terms import paper_cost
 from ..cycle.builder import CycleQPBuilder, CycleRunner, PlainCycle
-from ..cycle.ladder import FallbackLadder, ScalingWeights, fallback_ladder
+from ..cycle.ladder import FallbackLadder, Level, ScalingWeights, fallback_ladder
 from ..cycle.terms import (
     ConstantRows,
     Cycle,
@@ -77,7 +101,8 @@ class PredictiveConfig:
         solver_settings: Options passed to the backend.
         task_scaling: When the QP is infeasible, slow the progress along the task (one scaling
             variable per control instant, :mod:`predik.cycle.ladder`) before relaxing any
-            bound inside the control horizon.
+            bound inside the control horizon; at k = 1 a cycle that cannot even wait starts
+            again from the measurement (module docstring, "Waiting at k = 1").
         scaling_weights: Penalties on slowing down.
         task_penalty: Weight of the task residual when the task must be relaxed (last resort).
         start_tolerance: Largest accepted task error at the initial state.
@@ -228,6 +253,10 @@ class PredictiveController(Controller):
         )
         self._delay = 0.0  # [s] lost by task scaling: the task clock is σ = t - delay
         self._scaling = 1.0  # last applied progress rate s_1
+        # k = 1 cycles that cannot wait start from the measurement (module docstring); True
+        # while a stretch of fallback cycles does.
+        self._restarts = config.order == 1 and config.task_scaling
+        self._restarted = False
         self._started = False
 
     def __repr__(self) -> str:
@@ -262,6 +291,7 @@ class PredictiveController(Controller):
         self._remember(state)
         self._delay = 0.0
         self._scaling = 1.0
+        self._restarted = False
         self._start(t0)
 
     @property
@@ -285,14 +315,11 @@ class PredictiveController(Controller):
         if state is None:
             raise InvalidInputError(f"state contains NaN or inf: {np.asarray(xi).tolist()}")
         # The builder reads the runner's arrays and allocates every array of the QP it returns.
-        cycle = Cycle(
-            state,
-            self.runner.previous,
-            self.runner.linearization,
-            t - self._delay,
-            self._scaling,
-            t,
-        )
+        sigma, linearization = t - self._delay, self.runner.linearization
+        if self._restarted:  # the stretch waits at the measurement (module docstring)
+            sigma -= self._clock_lead(state[:, 0], sigma)
+            linearization = np.tile(state[:, 0], (linearization.shape[0], 1))
+        cycle = Cycle(state, self.runner.previous, linearization, sigma, self._scaling, t)
         return self.builder.build(cycle).problem
 
     def task_clock(self, t: float) -> float:
@@ -312,24 +339,36 @@ class PredictiveController(Controller):
         self._remember(state)  # a failure this cycle brakes from the measurement
         runner, sigma = self.runner, t - self._delay  # the task clock
         iterations, solve_time, solves, scaling = 0, 0.0, 0, 1.0
+        restart, back = self._restarted, 0.0  # from the measurement; the clock set back [s]
         for sweep in range(1 + self.config.relinearize):
-            built = runner.write(state, sigma, self._scaling, t)
-            if built is None:
-                return self._fault(
-                    "kinematics returned NaN or inf", start, solve_time, iterations, solves
-                )
-            try:
-                # The nominal QP (bounds after the control horizon soft), then the ladder.
-                solution, level, count = self.ladder.solve_cycle(
-                    built.problem, runner.solve, built.feedforward
-                )
-            except (PredikError, ArithmeticError, RuntimeError, ValueError) as error:
-                return self._fault(
-                    f"QP solver raised {error!r}", start, solve_time, iterations, solves + 1
-                )
-            solve_time += solution.solve_time
-            iterations += solution.iterations
-            solves += count
+            if restart and sweep == 0:
+                back = self._clock_lead(state[:, 0], sigma)
+                sigma -= back
+                runner.linearize_at(state[:, 0])
+            for attempt in range(2):
+                built = runner.write(state, sigma, self._scaling, t)
+                if built is None:
+                    return self._fault(
+                        "kinematics returned NaN or inf", start, solve_time, iterations, solves
+                    )
+                try:
+                    # The nominal QP (bounds after the control horizon soft), then the ladder.
+                    solution, level, count = self.ladder.solve_cycle(
+                        built.problem, runner.solve, built.feedforward
+                    )
+                except (PredikError, ArithmeticError, RuntimeError, ValueError) as error:
+                    return self._fault(
+                        f"QP solver raised {error!r}", start, solve_time, iterations, solves + 1
+                    )
+                solve_time += solution.solve_time
+                iterations += solution.iterations
+                solves += count
+                if attempt or restart or not self._cannot_wait(level, sweep):
+                    break
+                # The task cannot even wait: start again from the measurement (once).
+                restart, back = True, self._clock_lead(state[:, 0], sigma)
+                sigma -= back
+                runner.linearize_at(state[:, 0])
             x = solution.x
             if x is None:
                 return self._fault(
@@ -354,8 +393,10 @@ class PredictiveController(Controller):
         # Progress over the sample: for k = 1 the velocity is constant, s_1 T; for k >= 2 it
         # ramps from the previous rate to s_1, so the mean rate is the trapezoid of the two.
         rate = scaling if self.order == 1 else 0.5 * (self._scaling + scaling)
+        rate -= back / self.sample_time  # the clock set back onto the end effector
         self._delay += (1.0 - rate) * self.sample_time
         self._scaling = scaling
+        self._restarted = restart and level not in (Level.NOMINAL, Level.SOFT_TAIL)
         total = time.perf_counter() - start
         return StepResult(
             command=command,
@@ -367,6 +408,29 @@ class PredictiveController(Controller):
             solve_time=solve_time,
             time_scaling=rate,
         )
+
+    def _cannot_wait(self, level: Level, sweep: int) -> bool:
+        """Whether a first pass at ``level`` starts again from the measurement (k = 1 only)."""
+        below = (Level.SOFT_STATE, Level.TASK_RELAXED, Level.FAULT)
+        return self._restarts and sweep == 0 and level in below
+
+    def _clock_lead(self, q0: FloatArray, sigma: float) -> float:
+        r"""How far the task clock σ leads the end effector at q0 along the path [s].
+
+        The first-order time offset of the error, :math:`e_0 = x_d(σ) ⊖ f(q_0) \approx
+        \dot x_d(σ)\,τ` in the least-squares sense: :math:`τ = \dot x_d^T e_0 /
+        \|\dot x_d\|^2`. Zero where the end effector is ahead or the reference stands
+        (the CLIK term then pulls it back, which nothing ahead of it forbids); at most one
+        sample (the estimate is first order) and at most σ.
+        """
+        velocity = np.atleast_1d(self.task.desired_velocity(np.asarray(sigma)))
+        speed = float(velocity @ velocity)
+        if not speed > 0.0:
+            return 0.0
+        lead = float(velocity @ np.atleast_1d(self.task.error(q0, sigma))) / speed
+        if not np.isfinite(lead):
+            return 0.0
+        return float(np.clip(lead, 0.0, max(0.0, min(self.sample_time, sigma))))
 
     def _fault(
         self,

@@ -170,6 +170,9 @@ class CycleRunner(Protocol):
     def relinearize(self) -> None:
         """q̂ ← the positions the plan predicts at the control instants b_i."""
 
+    def linearize_at(self, q: FloatArray) -> None:
+        """q̂ ← ``q`` at every control instant (as the first cycle does at q0)."""
+
     def advance(self, command: FloatArray) -> None:
         """q̂ ← the positions the plan predicts at T + b_i; u_prev ← ``command``."""
 
@@ -232,6 +235,10 @@ class PlainCycle:
     def relinearize(self) -> None:
         """q̂ at b_i from the new plan."""
         self.linearization = self.builder.predicted_positions(self.state, self.plan, self._ends)
+
+    def linearize_at(self, q: FloatArray) -> None:
+        """q̂ = ``q`` at every control instant."""
+        self.linearization = np.tile(q, (self._ends.size, 1))
 
     def advance(self, command: FloatArray) -> None:
         """q̂ at T + b_i (the next cycle's control instants), u_prev = command."""

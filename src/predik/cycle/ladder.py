@@ -17,6 +17,10 @@ Rungs, in order (:func:`fallback_ladder`):
    outside a bound (after a SOFT_STATE cycle) any hard state row is infeasible, and without
    this rung the arm would brake to rest outside the bound and every later cycle would fault.
 
+At k = 1 the predictive controller solves a cycle that falls below :attr:`Level.SCALED` once
+more, from the measurement (rows linearised at q0, the task clock on the end effector), before
+it accepts a lower level (:mod:`predik.controllers.predictive`, "Waiting at k = 1").
+
 :class:`FallbackLadder` is the definition: each rung's QP built from the nominal one by its
 transform and solved in order. The predictive controller runs it in place,
 :class:`~predik.cycle.workspace.LadderWorkspace` (same levels and solutions, fewer solves).

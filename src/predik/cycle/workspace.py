@@ -277,6 +277,10 @@ class CycleWorkspace:
         """q̂ ← the positions the plan predicts at b_i."""
         np.matmul(self._to_control, self._stacked, out=self.linearization)
 
+    def linearize_at(self, q: FloatArray) -> None:
+        """q̂ ← ``q`` at every control instant."""
+        self.linearization[:] = q
+
     def advance(self, command: FloatArray) -> None:
         """q̂ ← the positions the plan predicts at T + b_i; u_prev ← ``command``."""
         np.matmul(self._to_next, self._stacked, out=self.linearization)

@@ -163,13 +163,15 @@ def planar4_obstacle() -> Scenario:
 def planar4_crossing() -> Scenario:
     """The paper's arm and circle with a disc that stands on the path, then leaves.
 
-    The disc (radius 0.1 m) stands on the circle 30° ahead of the start, where the end
-    effector would pass at 0.36 s, until 1.2 s, then moves 0.5 m radially outward by 1.5 s
+    The disc (radius 0.1 m) stands on the circle 30° ahead of the start until 1.2 s (the end
+    effector's reference reaches the margin, 0.17 m from the disc's centre, at 0.375 s and the
+    centre at 0.456 s), then moves 0.5 m radially outward by 1.5 s
     (:class:`~predik.collision.shapes.Waypoints`). The end effector cannot leave its path, so
     the task must wait: the controller slows it down along the path (task scaling, docs/design.md
-    "Fallbacks") and resumes once the disc has gone. The run lasts 4 s, the task's 3 s plus
-    the wait. Otherwise as ``planar4-obstacle``; the rows read the disc where it will be at each
-    control instant.
+    "Fallbacks"; at k = 1 the cycles that cannot wait start from the measurement,
+    :mod:`predik.controllers.predictive`) and resumes once the disc has gone. The run lasts
+    4 s, the task's 3 s plus the wait. Otherwise as ``planar4-obstacle``; the rows read the
+    disc where it will be at each control instant.
     """
     scenario = planar4_obstacle()
     angle = np.pi / 6
