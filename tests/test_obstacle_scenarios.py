@@ -297,10 +297,11 @@ def test_at_k1_the_task_waits_before_the_disc_by_task_scaling() -> None:
     assert gap.max() < 0.1701  # measured 0.17 + 1.2e-5 … 4.0e-5 (the link, not its tip, nearest)
     clock = log.task_time[: len(log.positions)][standing]
     assert np.ptp(clock) < 1e-4  # measured 1.4e-5 s over 0.6 s, at σ = 0.375 s
-    # The clock is set back only by first-order offsets: the rates stay near [0, 1], and the
-    # delay is the lost progress Σ (1 - rate) T; the circle is finished, 0.87 s late.
+    # The clock is set back only by first-order offsets and never before the last cycle's
+    # (tests/test_restart.py): the rates stay in [0, 1], and the delay is the lost progress
+    # Σ (1 - rate) T; the circle is finished, 0.87 s late.
     rates = log.time_scaling
-    assert rates.min() > -0.01  # measured -0.002
+    assert rates.min() >= 0.0  # measured 0 (691 samples); -0.002 when the clock went back
     assert (rates <= 1.0).all()
     delay = float(np.sum(1.0 - rates) * log.sample_time)
     assert m["time_scaling"]["final_delay_s"] == pytest.approx(delay, abs=1e-9)

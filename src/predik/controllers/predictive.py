@@ -31,7 +31,12 @@ task clock stopped), the cycle starts again from what is measured, as the first 
 
 The rest of that stretch of fallback cycles is solved the same way, until a cycle is nominal
 again (alternating with rows linearised at q̂ gave a limit cycle, measured). The sample's
-progress rate is then s_1 − τ/T, slightly negative where the clock was set back.
+progress rate is then s_1 − τ/T, but at least 0: the task clock never goes back across
+cycles (a streaming task's replay would restart, and pushes at the task clock would come out of
+time order), and the next restarted cycle sets it back again from the measurement. With
+``relinearize``, a re-linearised sweep that falls below the scaled level starts again too, and
+a cycle started again is solved once: its rows stay at q0 (linearised again on the plan, the
+stretch fell back to relaxed bounds as without the restart, measured).
 
 The QP is built by :class:`~predik.cycle.builder.CycleQPBuilder` (pure, allocating: what
 :meth:`PredictiveController.build` returns) and written in place by
@@ -252,6 +257,7 @@ class PredictiveController(Controller):
             self.builder.ub[: bounds.n_joints],
         )
         self._delay = 0.0  # [s] lost by task scaling: the task clock is σ = t - delay
+        self._floor = -np.inf  # the last cycle's σ: the clock never goes back (task_clock)
         self._scaling = 1.0  # last applied progress rate s_1
         # k = 1 cycles that cannot wait start from the measurement (module docstring); True
         # while a stretch of fallback cycles does.
@@ -290,6 +296,7 @@ class PredictiveController(Controller):
         self.ladder.reset()
         self._remember(state)
         self._delay = 0.0
+        self._floor = -np.inf
         self._scaling = 1.0
         self._restarted = False
         self._start(t0)
@@ -315,7 +322,7 @@ class PredictiveController(Controller):
         if state is None:
             raise InvalidInputError(f"state contains NaN or inf: {np.asarray(xi).tolist()}")
         # The builder reads the runner's arrays and allocates every array of the QP it returns.
-        sigma, linearization = t - self._delay, self.runner.linearization
+        sigma, linearization = self.task_clock(t), self.runner.linearization
         if self._restarted:  # the stretch waits at the measurement (module docstring)
             sigma -= self._clock_lead(state[:, 0], sigma)
             linearization = np.tile(state[:, 0], (linearization.shape[0], 1))
@@ -323,8 +330,13 @@ class PredictiveController(Controller):
         return self.builder.build(cycle).problem
 
     def task_clock(self, t: float) -> float:
-        """σ = t minus the delay that task scaling has accumulated."""
-        return t - self._delay
+        """σ = t minus the delay that task scaling has accumulated, never before the last cycle's.
+
+        The delay grows by at most T per sample, but ``(t + T) - (delay + T)`` can round below
+        ``t - delay``; a streaming task's replay restarts when its clock goes back, and pushes
+        at the task clock must come in time order (docs/servo.md).
+        """
+        return max(t - self._delay, self._floor)
 
     def step(self, xi: ArrayLike, t: float) -> StepResult:
         """Build, solve (with fallbacks), apply the first input and shift the prediction.
@@ -334,10 +346,11 @@ class PredictiveController(Controller):
         tables of its samples instead of evaluating it (same values, faster).
         """
         start, state = self._begin_cycle(xi, t)
+        self._floor = sigma = self.task_clock(t)  # the clock observed (_begin_cycle)
         if state is None:
             return self._fault("state measurement contains NaN or inf", start)
         self._remember(state)  # a failure this cycle brakes from the measurement
-        runner, sigma = self.runner, t - self._delay  # the task clock
+        runner = self.runner
         iterations, solve_time, solves, scaling = 0, 0.0, 0, 1.0
         restart, back = self._restarted, 0.0  # from the measurement; the clock set back [s]
         for sweep in range(1 + self.config.relinearize):
@@ -363,7 +376,7 @@ class PredictiveController(Controller):
                 solve_time += solution.solve_time
                 iterations += solution.iterations
                 solves += count
-                if attempt or restart or not self._cannot_wait(level, sweep):
+                if attempt or restart or not self._cannot_wait(level):
                     break
                 # The task cannot even wait: start again from the measurement (once).
                 restart, back = True, self._clock_lead(state[:, 0], sigma)
@@ -380,6 +393,8 @@ class PredictiveController(Controller):
                 )
             plan = runner.accept(x)
             scaling = float(np.clip(x[self._nv], 0.0, 1.0)) if x.size > self._nv else 1.0
+            if restart:  # the rows stay at q0: no sweep linearises them on the plan again
+                break
             if sweep < self.config.relinearize:
                 runner.relinearize()  # (33) again at the positions the new plan predicts
         # The solver meets the box to its tolerance (1e-6); the applied command meets it exactly.
@@ -393,7 +408,11 @@ class PredictiveController(Controller):
         # Progress over the sample: for k = 1 the velocity is constant, s_1 T; for k >= 2 it
         # ramps from the previous rate to s_1, so the mean rate is the trapezoid of the two.
         rate = scaling if self.order == 1 else 0.5 * (self._scaling + scaling)
-        rate -= back / self.sample_time  # the clock set back onto the end effector
+        # The clock set back onto the end effector, but never before the last cycle's: a
+        # streaming task's replay restarts when its clock goes back, and pushes at the task
+        # clock (docs/servo.md) must come in time order. The next restarted cycle sets it back
+        # again from the measurement, so the QPs are those of a clock set back all the way.
+        rate = max(rate - back / self.sample_time, 0.0)
         self._delay += (1.0 - rate) * self.sample_time
         self._scaling = scaling
         self._restarted = restart and level not in (Level.NOMINAL, Level.SOFT_TAIL)
@@ -409,10 +428,14 @@ class PredictiveController(Controller):
             time_scaling=rate,
         )
 
-    def _cannot_wait(self, level: Level, sweep: int) -> bool:
-        """Whether a first pass at ``level`` starts again from the measurement (k = 1 only)."""
+    def _cannot_wait(self, level: Level) -> bool:
+        """Whether a pass at ``level`` starts again from the measurement (k = 1 only).
+
+        Any sweep's: with ``relinearize``, a re-linearised sweep that falls below the scaled
+        level starts again from the measurement too (the restart's rows then stay at q0).
+        """
         below = (Level.SOFT_STATE, Level.TASK_RELAXED, Level.FAULT)
-        return self._restarts and sweep == 0 and level in below
+        return self._restarts and level in below
 
     def _clock_lead(self, q0: FloatArray, sigma: float) -> float:
         r"""How far the task clock σ leads the end effector at q0 along the path [s].
