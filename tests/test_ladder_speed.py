@@ -78,7 +78,7 @@ def rung_problems(
     return [
         problem,
         scale_task(problem, feedforward, durations, weights),
-        scale_task(problem, feedforward, durations, weights, soften=True),
+        scale_task(problem, feedforward, durations, weights.in_soft_state(), soften=True),
         penalise_task(problem, config.task_penalty),
         penalise_task(problem, 0.0, soften=True),
     ]
@@ -126,8 +126,9 @@ def compare_runs(case: str, cycles: int, task_scaling: bool = True) -> dict[Leve
 @pytest.mark.parametrize("case", ["fast-circle", "fast-circle-viable"])
 def test_fast_ladder_equals_the_definition_at_every_level(case: str) -> None:
     levels = compare_runs(case, bench_ladder.CYCLES[case])
+    # Every level is compared over a stretch (fast-circle: 27 soft-state cycles, measured).
     for level in (Level.NOMINAL, Level.SCALED, Level.SOFT_STATE, Level.TASK_RELAXED):
-        assert len(levels[level]) > 30, (level, {lv: len(c) for lv, c in levels.items()})
+        assert len(levels[level]) > 20, (level, {lv: len(c) for lv, c in levels.items()})
 
 
 @pytest.mark.parametrize("case", ["off-path", "beyond-bound"])
@@ -166,7 +167,8 @@ def test_skipped_rungs_are_infeasible_by_an_independent_solver() -> None:
         result = controller.step(xi, i * controller.sample_time)
         xi = plant.advance(xi, result.command)
         level = Level.NOMINAL if result.level == Level.SOFT_TAIL else result.level
-        if i % 15 or level not in position:
+        # Every 15th cycle, and every soft-state one (a short stretch).
+        if level not in position or (i % 15 and level != Level.SOFT_STATE):
             continue
         problem, feedforward = kept[-1]
         rungs = rung_problems(controller, problem, feedforward)

@@ -37,8 +37,8 @@ class StepResult:
         build_time: Time spent building the QP(s) [s].
         solve_time: Time spent in the solver(s) [s].
         time_scaling: Mean progress rate along the task over the sample (1 nominal, < 1 when
-            slowed, slightly < 0 where the clock was set back onto the end effector): the
-            task clock advances by ``time_scaling * T``.
+            slowed, 0 where the task waits): the task clock advances by
+            ``time_scaling * T`` (it never goes back).
         extra: Controller-specific diagnostics (name to number).
     """
 

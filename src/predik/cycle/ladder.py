@@ -9,8 +9,9 @@ predictive controller can scale its task in time (its rows carry the feed-forwar
 Rungs, in order (:func:`fallback_ladder`):
 
 1. with task scaling, :func:`scale_task` (:attr:`Level.SCALED`), then the same with every state
-   bound soft (:attr:`Level.SOFT_STATE`); without it, :func:`soften_state_rows`
-   (:attr:`Level.SOFT_STATE`);
+   bound soft and slowing down made cheaper than relaxing a bound
+   (:meth:`ScalingWeights.in_soft_state`, :attr:`Level.SOFT_STATE`); without it,
+   :func:`soften_state_rows` (:attr:`Level.SOFT_STATE`);
 2. :func:`penalise_task`: the task equality as a penalty ρ‖A_eq x − b_eq‖², the bound rows as
    they were (:attr:`Level.TASK_RELAXED`);
 3. every bound row soft and no task term (ρ = 0, :attr:`Level.TASK_RELAXED`): once the state is
@@ -85,10 +86,30 @@ class ScalingWeights(NamedTuple):
     Attributes:
         linear: w of the exact penalty ``w Σ Δt̄_i (1 - s_i)`` [cost per second of lost time].
         quadratic: Weight of ``Σ Δt̄_i (1 - s_i)²`` (strict convexity).
+        soft_linear: w in the soft-state rung (:meth:`in_soft_state`).
+        soft_quadratic: The quadratic weight in the soft-state rung.
     """
 
     linear: float = 1e4
     quadratic: float = 1e2
+    soft_linear: float = 1.0
+    soft_quadratic: float = 3.0
+
+    def in_soft_state(self) -> ScalingWeights:
+        """The weights of the soft-state rung, where slowing down costs less than a bound.
+
+        There the bound rows are soft, with the solver's exact penalty (DAQP's ``w_soft`` = 10
+        per unit of violation: a row is relaxed only where its multiplier would exceed it). A
+        bound that blocks the task's progress has for multiplier what slowing down costs per
+        unit of the bound it gives up, about (w + 2q(1 − s)) / ‖ẋ_d‖ for a distance row: with
+        the nominal weights (1e4, 1e2) far above 10, so that the solver kept s ≈ 1 and relaxed
+        the bound (it drove an arm through an obstacle, docs/obstacles.md). With (1, 3) the
+        task slows down first, and a bound is relaxed only by what even stopping the task
+        cannot avoid. Chosen among (1, 1), (1, 3), (1, 10), (10, 10) and (100, 1) on four
+        cases (docs/design.md, "Fallbacks"): a smaller quadratic weight let one k = 3 run on
+        the paper's arm fall to ``task_relaxed``, larger ones relaxed a distance row by 1–2 mm.
+        """
+        return self._replace(linear=self.soft_linear, quadratic=self.soft_quadratic)
 
 
 def soften_state_rows(problem: QuadraticProgram) -> QuadraticProgram:
@@ -214,7 +235,8 @@ def fallback_ladder(
             raise ValueError("task scaling needs the durations of the control steps")
         weights = ScalingWeights() if scaling_weights is None else scaling_weights
         rungs.append(Rung(Level.SCALED, _scaled(durations, weights, soften=False)))
-        rungs.append(Rung(Level.SOFT_STATE, _scaled(durations, weights, soften=True)))
+        soft = weights.in_soft_state()
+        rungs.append(Rung(Level.SOFT_STATE, _scaled(durations, soft, soften=True)))
     else:
         rungs.append(Rung(Level.SOFT_STATE, _without_feedforward(soften_state_rows)))
     rungs.append(

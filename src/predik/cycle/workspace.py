@@ -510,9 +510,12 @@ class LadderWorkspace:
             if durations is None:
                 raise InvalidInputError("task scaling needs the durations of the control steps")
             weights = ScalingWeights() if scaling_weights is None else scaling_weights
-            for level, soften in ((Level.SCALED, False), (Level.SOFT_STATE, True)):
+            for level, soften, rung_weights in (
+                (Level.SCALED, False, weights),
+                (Level.SOFT_STATE, True, weights.in_soft_state()),
+            ):
                 rungs.append(
-                    _ScaledQP(level, nominal, n_changing, (c, m), durations, weights, soften)
+                    _ScaledQP(level, nominal, n_changing, (c, m), durations, rung_weights, soften)
                 )
         else:
             # soften_state_rows: the cycle's own arrays with every inequality row soft.
