@@ -313,6 +313,45 @@ def test_at_k1_the_task_waits_before_the_disc_by_task_scaling() -> None:
     assert m["violation"]["velocity"] < 1e-9
 
 
+def _wait_commands(input_weight: float | None) -> tuple[np.ndarray, dict[str, float]]:
+    """``planar4-crossing`` at k = 1 (λ of the predictive cost replaced when given): the
+    commands of cycles 600-1100, while the disc stands on the path, and the metrics."""
+    from predik.costs.terms import paper_cost
+
+    scenario = get_builtin("planar4-crossing")
+    if input_weight is not None:
+        predictive = replace(scenario.predictive, cost=paper_cost(input_weight))
+        scenario = replace(scenario, predictive=predictive)
+    result = simulate(
+        scenario.make_controller("predictive", 1),
+        scenario.initial_state(1),
+        scenario.run_duration,
+        collision=scenario.collision,
+    )
+    return result.log.command[600:1100], result.metrics
+
+
+def _sign_flips(commands: np.ndarray) -> int:
+    """Consecutive commands of a joint of opposite signs, the later one above 0.5 rad/s."""
+    flips = np.sign(commands[1:]) != np.sign(commands[:-1])
+    return int((flips & (np.abs(commands[1:]) > 0.5)).sum())
+
+
+@pytest.mark.slow
+def test_the_k1_wait_chatters_with_table1_lambda_and_not_with_a_larger_one() -> None:
+    """docs/obstacles.md: with λ = 5e-3 the waiting joints flip between the velocity bounds
+    (±4 rad/s for joints 2 and 4) almost every cycle; with λ = 0.05 they do not, and the disc
+    is kept clear all the same."""
+    paper, _ = _wait_commands(None)
+    assert _sign_flips(paper) > 1000  # measured 1857 over 4 joints × 499 pairs
+    assert np.abs(paper).max() == pytest.approx(4.0)  # the velocity bound
+    larger, metrics = _wait_commands(0.05)
+    assert _sign_flips(larger) == 0
+    assert np.abs(larger).max() < 2.0  # measured 1.79 rad/s
+    assert metrics["clearance_min"] >= 0.02 - 1e-9
+    assert metrics["levels"]["soft_state"] == 0
+
+
 def _placements() -> st.SearchStrategy[tuple[float, float, float]]:
     """A disc somewhere left of the arm's base, where the paper's run moves its links."""
     return st.tuples(st.floats(-2.0, -0.6), st.floats(-0.2, 1.6), st.floats(0.05, 0.15))

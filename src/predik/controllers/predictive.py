@@ -155,6 +155,13 @@ class PredictiveConfig:
                 f"relinearize must be at most {MAX_RELINEARIZE} (extra passes per cycle, each "
                 f"solving the QP again; one or two converge), got {self.relinearize!r}"
             )
+        if not isinstance(self.scaling_weights, ScalingWeights):
+            raise InvalidInputError(
+                f"scaling_weights must be ScalingWeights, got {self.scaling_weights!r}"
+            )
+        for name, weight in self.scaling_weights._asdict().items():
+            # The linear weights may be 0; the quadratic ones keep the QP strictly convex in s.
+            as_positive_float(f"scaling_weights.{name}", weight, allow_zero="linear" in name)
         for term in self.constraints:
             if not isinstance(term, ConstantRows | CycleRows):
                 raise InvalidInputError(
