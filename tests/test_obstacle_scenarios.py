@@ -382,6 +382,47 @@ def test_random_disc_placements_are_kept_clear_or_the_fallback_is_reported(
         assert levels[i - 1] != Level.NOMINAL, (x, y, radius, i, clearance[i])
 
 
+def _on_the_path() -> st.SearchStrategy[tuple[float, float]]:
+    """A disc on the paper's circle 20-160° from the start, where the end effector passes
+    within the first 1.5 s, of radius 0.05-0.12 m: the task must wait for good."""
+    return st.tuples(st.floats(20.0, 160.0), st.floats(0.05, 0.12))
+
+
+@pytest.mark.slow
+@settings(
+    max_examples=5, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+)
+@given(_on_the_path())
+def test_a_disc_standing_on_the_path_is_waited_for_at_both_orders(
+    placement: tuple[float, float],
+) -> None:
+    """The end effector waits before a fixed disc on its path, at both orders. A sample comes
+    inside the margin only after cycles flagged as fallbacks, and by little: the soft-state
+    rung slows the task rather than relax the rows. Measured (docs/obstacles.md): over 14
+    random placements k = 2 kept 0.02 m or more at every sample, k = 1 had soft-state cycles in
+    3, at worst 3.2 mm inside; this search found a disc 20° ahead (0.2 m from the start) where
+    k = 2 has 99 soft-state cycles, 0.6 mm inside."""
+    degrees, radius = placement
+    base = get_builtin("planar4-obstacle")
+    start = base.robot.position(base.q0) - np.array([0.0, 2.0])  # the circle: (0, 2), 1 m
+    angle = np.arctan2(start[1], start[0]) + np.radians(degrees)
+    centre = np.array([np.cos(angle), 2.0 + np.sin(angle)])
+    scene = CollisionScene(
+        PlanarLinks(base.robot, LINK_RADIUS), [Sphere(centre, radius)], self_collision=False
+    )
+    scenario = replace(base, collision=CollisionAvoidance(scene, 0.02, pairs_per_instant=2))
+    for order in (2, 1):
+        result = simulate(
+            scenario.make_controller("predictive", order), scenario.initial_state(order), 1.5
+        )
+        clearance = disc_clearance(base.robot, result.log.positions, centre, radius)
+        levels = result.log.level
+        assert result.metrics["levels"]["scaled"] > 100  # the task waited
+        for i in np.nonzero(clearance < 0.02 - 1e-6)[0]:  # sample i follows cycle i - 1
+            assert levels[i - 1] != Level.NOMINAL, (order, degrees, radius, i, clearance[i])
+        assert clearance.min() > 0.02 - 5e-3, (order, degrees, radius, clearance.min())
+
+
 def test_a_moving_obstacle_is_read_at_the_rows_instants() -> None:
     """The scene places a moving disc where its trajectory is at each row's time t + b_i."""
     path = Waypoints([0.0, 1.0], [[-2.0, 0.0], [-1.0, 0.0]])
