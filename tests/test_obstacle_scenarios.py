@@ -263,7 +263,7 @@ def crossing_disc_centre(t: float) -> np.ndarray:
 @pytest.mark.slow
 def test_at_k1_the_task_waits_before_the_disc_by_task_scaling() -> None:
     """``planar4-crossing`` at k = 1: the k = 1 plan may leave the previous prediction by
-    0.1 rad within the horizon, and the clock may lead the held end effector; the cycles that
+    0.08 rad within the horizon, and the clock may lead the held end effector; the cycles that
     cannot wait start again from the measurement (predik.controllers.predictive). Every sample
     keeps 2 cm from the disc where it is, every cycle is nominal or scaled, the end effector
     stands at the margin while the disc is on the path and finishes the circle once it has gone.
@@ -301,7 +301,7 @@ def test_at_k1_the_task_waits_before_the_disc_by_task_scaling() -> None:
     # (tests/test_restart.py): the rates stay in [0, 1], and the delay is the lost progress
     # Σ (1 - rate) T; the circle is finished, 0.87 s late.
     rates = log.time_scaling
-    assert rates.min() >= 0.0  # measured 0 (691 samples); -0.002 when the clock went back
+    assert rates.min() >= 0.0  # measured 0 (691 samples)
     assert (rates <= 1.0).all()
     delay = float(np.sum(1.0 - rates) * log.sample_time)
     assert m["time_scaling"]["final_delay_s"] == pytest.approx(delay, abs=1e-9)
@@ -417,7 +417,7 @@ def test_a_disc_standing_on_the_path_is_waited_for_at_both_orders(
         )
         clearance = disc_clearance(base.robot, result.log.positions, centre, radius)
         levels = result.log.level
-        assert result.metrics["levels"]["scaled"] > 100  # the task waited
+        assert result.metrics["levels"]["scaled"] > 100  # the task waited (measured 336-1276)
         for i in np.nonzero(clearance < 0.02 - 1e-6)[0]:  # sample i follows cycle i - 1
             assert levels[i - 1] != Level.NOMINAL, (order, degrees, radius, i, clearance[i])
         assert clearance.min() > 0.02 - 5e-3, (order, degrees, radius, clearance.min())

@@ -25,6 +25,7 @@ from predik import (
     Trapezoidal,
     paper_cost,
 )
+from predik.cycle import ScalingWeights, fallback_ladder
 from predik.qp import DaqpSolver
 from predik.robots.initial import closest_configuration
 from predik.scenarios import paper_bounds
@@ -353,3 +354,37 @@ def test_qp_size_matches_table1() -> None:
     assert size["variables"] == 4 * 10
     assert size["equalities"] == 2 * 10
     assert 0 < size["inequalities"] <= 2 * 4 * 40
+
+
+@pytest.mark.parametrize(
+    ("weights", "named"),
+    [
+        (ScalingWeights(linear=-1.0), "scaling_weights.linear"),
+        (ScalingWeights(quadratic=0.0), "scaling_weights.quadratic"),
+        (ScalingWeights(soft_quadratic=float("nan")), "scaling_weights.soft_quadratic"),
+        ((1e4, 1e2), "ScalingWeights"),
+    ],
+)
+def test_bad_scaling_weights_are_refused_by_name(weights: object, named: str) -> None:
+    with pytest.raises(InvalidInputError, match=named):
+        PredictiveConfig(scaling_weights=weights)  # type: ignore[arg-type]
+
+
+def test_the_soft_state_rung_penalises_slowing_down_by_its_own_weights() -> None:
+    """The ladder's rungs against the cost w Σ Δt̄ (1 − s) + q Σ Δt̄ (1 − s)² written out: the
+    scaled rung with (linear, quadratic), the soft-state one with (soft_linear,
+    soft_quadratic); the s block of H is 2 q Δt̄, the gradient's −(w + 2q) Δt̄."""
+    weights = ScalingWeights(linear=7.0, quadratic=5.0, soft_linear=2.0, soft_quadratic=3.0)
+    durations = np.array([0.001, 0.002, 0.004])
+    nv, c = 4, durations.size
+    problem = QuadraticProgram(
+        np.eye(nv), np.zeros(nv), np.ones((c, nv)), np.zeros(c), np.zeros(c),
+        -np.ones(nv), np.ones(nv), c, np.zeros(c, bool),
+    )  # fmt: skip
+    feedforward = np.ones((c, 1))
+    rungs = fallback_ladder(1e4, task_scaling=True, durations=durations, scaling_weights=weights)
+    assert [rung.level for rung in rungs[:2]] == [Level.SCALED, Level.SOFT_STATE]
+    for rung, (w, q) in zip(rungs[:2], [(7.0, 5.0), (2.0, 3.0)], strict=True):
+        qp = rung.relax(problem, feedforward)
+        np.testing.assert_allclose(qp.H[nv:, nv:], np.diag(2.0 * q * durations), rtol=1e-15)
+        np.testing.assert_allclose(qp.g[nv:], -(w + 2.0 * q) * durations, rtol=1e-15)

@@ -418,8 +418,8 @@ def test_a_restart_survives_relinearize() -> None:
     ("order", "task_scaling"), [(2, True), (1, False)], ids=["k2", "k1-no-scaling"]
 )
 def test_only_k1_with_task_scaling_restarts(order: int, task_scaling: bool) -> None:
-    """The runner is never re-linearised at the measurement, the clock never set back (every
-    rate within [0, 1]); k = 1 without task scaling falls to soft_state at the disc."""
+    """The runner is never re-linearised at the measurement and the clock lead never asked;
+    k = 1 without task scaling falls to soft_state at the disc."""
     scenario = get_builtin("planar4-crossing")
     controller = scenario.make_controller("predictive", order)
     assert isinstance(controller, PredictiveController)
@@ -430,7 +430,11 @@ def test_only_k1_with_task_scaling_restarts(order: int, task_scaling: bool) -> N
     def refuse(q: np.ndarray) -> None:
         raise AssertionError("linearize_at called")
 
+    def no_lead(q0: np.ndarray, sigma: float) -> float:
+        raise AssertionError("_clock_lead called")
+
     controller.runner.linearize_at = refuse  # type: ignore[method-assign]
+    controller._clock_lead = no_lead  # type: ignore[method-assign]
     result = simulate(controller, scenario.initial_state(order), 0.8)
     assert not controller._restarted
     rates = result.log.time_scaling
@@ -568,3 +572,34 @@ def test_a_blocked_pose_task_at_k1_waits_before_the_ball(panda_blocked: dict[str
     assert metrics["clearance_min"] >= OBSTACLE_MARGIN - 1e-6  # measured 0.02 - 1.4e-7
     assert metrics["time_scaling"]["final_delay_s"] > 0.7  # measured 0.762 s
     assert metrics["task_error_max"] < 1e-4  # measured 3.9e-6 m
+
+
+def test_a_task_relaxed_stretch_neither_restarts_nor_stops_the_clock() -> None:
+    """paper-planar4 at k = 1, a joint pushed 0.02 rad beyond its bound after 600 cycles: the
+    cycles that lead it back are task-relaxed (the task itself gives way), where there is no
+    clock to set back. They run as without the restart, command for command, and the task
+    clock goes on (an earlier version froze it there, counting 0.067 s of delay)."""
+    scenario = get_builtin("paper-planar4")
+    runs = []
+    for restarts in (True, False):
+        controller = scenario.make_controller("predictive", 1)
+        assert isinstance(controller, PredictiveController)
+        controller._restarts = restarts
+        xi = scenario.initial_state(1)
+        controller.reset(xi)
+        plant = IntegratorPlant(1, controller.n_joints, controller.sample_time)
+        commands, levels = [], []
+        for i in range(800):
+            if i == 600:
+                xi = xi.copy()
+                xi[2] = scenario.bounds.position_max[2] + 0.02  # joint 3 beyond its upper bound
+            result = controller.step(xi, i * controller.sample_time)
+            commands.append(result.command)
+            levels.append(result.level)
+            xi = plant.advance(xi, result.command)
+        runs.append((np.array(commands), levels, controller.delay))
+    (commands, levels, delay), (reference, reference_levels, _) = runs
+    assert levels.count(Level.TASK_RELAXED) > 30  # measured 70
+    assert levels == reference_levels
+    np.testing.assert_allclose(commands, reference, rtol=0.0, atol=1e-12)
+    assert delay == 0.0

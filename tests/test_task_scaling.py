@@ -28,13 +28,10 @@ import pytest
 import paper_setup
 from conftest import planar_fk, trapezoidal_progress
 from predik import (
-    InvalidInputError,
     Level,
-    PredictiveConfig,
     RunResult,
     simulate,
 )
-from predik.cycle import ScalingWeights
 from predik.scenarios import paper_bounds
 
 pytestmark = pytest.mark.slow
@@ -147,25 +144,3 @@ def test_without_scaling_the_deformation_is_flagged() -> None:
     assert (distance[: first_flag + 1] < PATH_TOLERANCE[2]).all()
     # And the task is met again at the end (recovered).
     assert distance[-1] < 1e-6
-
-
-@pytest.mark.parametrize(
-    ("weights", "named"),
-    [
-        (ScalingWeights(linear=-1.0), "scaling_weights.linear"),
-        (ScalingWeights(quadratic=0.0), "scaling_weights.quadratic"),
-        (ScalingWeights(soft_quadratic=float("nan")), "scaling_weights.soft_quadratic"),
-        ((1e4, 1e2), "ScalingWeights"),
-    ],
-)
-def test_bad_scaling_weights_are_refused_by_name(weights: object, named: str) -> None:
-    with pytest.raises(InvalidInputError, match=named):
-        PredictiveConfig(scaling_weights=weights)  # type: ignore[arg-type]
-
-
-def test_the_soft_state_rung_weighs_slowing_down_by_its_own_weights() -> None:
-    """in_soft_state: the soft-state rung's (w, q), the scaled rung's unchanged."""
-    weights = ScalingWeights(linear=7.0, quadratic=5.0, soft_linear=2.0, soft_quadratic=3.0)
-    soft = weights.in_soft_state()
-    assert (soft.linear, soft.quadratic) == (2.0, 3.0)
-    assert (weights.linear, weights.quadratic) == (7.0, 5.0)

@@ -10,33 +10,34 @@ Per cycle, with the measured state ξ0 and the previous cycle's prediction q̂:
    linearisation (receding horizon).
 
 Waiting at k = 1 (beyond the paper; docs/obstacles.md, "planar4-crossing"). With task scaling,
-when a k = 1 cycle falls below the scaled level (its scaled QP has no solution, even with the
+when a k = 1 cycle falls to the soft-state level (its scaled QP has no solution, even with the
 task clock stopped), the cycle starts again from what is measured, as the first cycle does:
 
 - (33) and the cycle rows linearised at the measured configuration q0 at every control
   instant. At k = 1 the input is the velocity and nothing bounds how far a plan departs from
-  the previous one, whose predictions q̂ may then lie 0.08 rad away (measured); rows
-  linearised there can exclude standing still, and the rows of different instants, linearised
-  at different q̂, let the plan claim progress the kinematics do not allow. At q0 the rows
-  judge standing still (u = 0, inside the box at k = 1, and within the rate rows of
-  ``rate_limit`` once the joints have stopped) exactly: it keeps every distance and bound row
-  the measured state keeps;
+  the previous one, whose predictions q̂ may then lie far from q0; rows linearised there can
+  exclude standing still, and the rows of different instants, linearised at different q̂, let
+  the plan claim progress the kinematics do not allow. At q0 the rows judge standing still
+  (u = 0, inside the box at k = 1, and within the rate rows of ``rate_limit`` once the joints
+  have stopped) exactly: it keeps every distance and bound row the measured state keeps;
 - the task clock set back onto the end effector's place along the path, by the first-order
   time offset τ = ẋ_d(σ)ᵀ e0 / ‖ẋ_d(σ)‖² of the error e0 = x_d(σ) ⊖ f(q0) (when the clock
   leads; at most one sample). While the end effector is held (by a distance row, a bound), the
-  first-order k = 1 drift lets x_d(σ) run a few 1e-5 m ahead of it, into the place it is
-  kept from; the CLIK term then pulls it there, which no s ≥ 0 can undo. With the clock on the
-  end effector the CLIK term only pulls it back onto the path (normal to it, a small
-  correction beside standing still).
+  first-order k = 1 drift lets x_d(σ) run ahead of it, into the place it is kept from; the
+  CLIK term then pulls it there, which no s ≥ 0 can undo. With the clock on the end effector
+  the CLIK term only pulls it back onto the path (normal to it, a small correction beside
+  standing still).
 
-The rest of that stretch of fallback cycles is solved the same way, until a cycle is nominal
-again (alternating with rows linearised at q̂ gave a limit cycle, measured). The sample's
-progress rate is then s_1 − τ/T, but at least 0: the task clock never goes back across
-cycles (a streaming task's replay would restart, and pushes at the task clock would come out of
-time order), and the next restarted cycle sets it back again from the measurement. With
-``relinearize``, a re-linearised sweep that falls below the scaled level starts again too, and
-a cycle started again is solved once: its rows stay at q0 (linearised again on the plan, the
-stretch fell back to relaxed bounds as without the restart, measured).
+A restart that ends at a worse level than the pass at q̂ is dropped: that pass stands. The
+rest of the stretch is solved the same way while its cycles wait (``scaled`` or
+``soft_state``); alternating with rows linearised at q̂ gave a limit cycle. The sample's
+progress rate is then s_1 − τ/T, but at least 0: the task clock never goes back across cycles
+(:meth:`PredictiveController.task_clock`), and the next restarted cycle sets it back again
+from the measurement. A cycle of the stretch at another level ends it, its clock not set back;
+a fault leaves the stretch as it was. With ``relinearize``, a re-linearised sweep at the
+soft-state level starts again too, and a cycle started again is solved once: its rows stay at
+q0 (linearised again on the plan, the stretch fell back to relaxed bounds as without the
+restart).
 
 The QP is built by :class:`~predik.cycle.builder.CycleQPBuilder` (pure, allocating: what
 :meth:`PredictiveController.build` returns) and written in place by
@@ -72,7 +73,7 @@ from ..limits.bounds import JointBounds
 from ..limits.viability import tail_pole
 from ..model import PredictionModel
 from ..qp.problem import QuadraticProgram
-from ..qp.solvers import make_solver
+from ..qp.solvers import QPSolution, make_solver
 from ..tasks.task import Task, check_initial_error
 from ..timegrid import TimeGrid
 from ..validation import FloatArray, as_order, as_positive_float
@@ -85,6 +86,24 @@ SHARED_FIELDS = ("clik_gain", "solver", "solver_settings", "task_penalty", "star
 
 MAX_RELINEARIZE = 100
 """Most extra linearisation passes per cycle (each solves the QP once more)."""
+
+_RANK = {
+    level: rank
+    for rank, level in enumerate(
+        (
+            Level.NOMINAL,
+            Level.SOFT_TAIL,
+            Level.SCALED,
+            Level.SOFT_STATE,
+            Level.TASK_RELAXED,
+            Level.FAULT,
+        )
+    )
+}
+"""Levels in the order the ladder tries them (a higher rank gives up more)."""
+
+_WAITING = (Level.SCALED, Level.SOFT_STATE)
+"""The levels at which a restarted cycle waits: its clock set back, the stretch going on."""
 
 
 @dataclass(frozen=True)
@@ -266,8 +285,8 @@ class PredictiveController(Controller):
         self._delay = 0.0  # [s] lost by task scaling: the task clock is σ = t - delay
         self._floor = -np.inf  # the last cycle's σ: the clock never goes back (task_clock)
         self._scaling = 1.0  # last applied progress rate s_1
-        # k = 1 cycles that cannot wait start from the measurement (module docstring); True
-        # while a stretch of fallback cycles does.
+        # Whether cycles that cannot wait start again from the measurement (k = 1 with task
+        # scaling, module docstring), and whether the current stretch of cycles does.
         self._restarts = config.order == 1 and config.task_scaling
         self._restarted = False
         self._started = False
@@ -317,7 +336,8 @@ class PredictiveController(Controller):
         """The QP that :meth:`step` at time t with state ξ solves first, newly allocated.
 
         It is built by :class:`~predik.cycle.builder.CycleQPBuilder` from the controller's
-        current prediction q̂, u_prev and task clock; nothing of the controller changes.
+        current prediction q̂ (in a restart stretch, the measured q0, and the clock set back:
+        module docstring), u_prev and task clock; nothing of the controller changes.
 
         Raises:
             InvalidInputError: Before :meth:`reset`, if ξ is not finite or t not a number.
@@ -362,9 +382,9 @@ class PredictiveController(Controller):
         restart, back = self._restarted, 0.0  # from the measurement; the clock set back [s]
         for sweep in range(1 + self.config.relinearize):
             if restart and sweep == 0:
-                back = self._clock_lead(state[:, 0], sigma)
+                back = self._restart_at(state[:, 0], sigma)
                 sigma -= back
-                runner.linearize_at(state[:, 0])
+            first: tuple[QPSolution, Level] | None = None  # the pass at q̂ of a restart
             for attempt in range(2):
                 built = runner.write(state, sigma, self._scaling, t)
                 if built is None:
@@ -383,12 +403,16 @@ class PredictiveController(Controller):
                 solve_time += solution.solve_time
                 iterations += solution.iterations
                 solves += count
+                if first is not None and _RANK[level] > _RANK[first[1]]:
+                    # The restart did worse than the pass at q̂: that pass stands, its clock too.
+                    (solution, level), restart, sigma, back = first, False, sigma + back, 0.0
+                    break
                 if attempt or restart or not self._cannot_wait(level):
                     break
                 # The task cannot even wait: start again from the measurement (once).
-                restart, back = True, self._clock_lead(state[:, 0], sigma)
+                first, restart = (solution, level), True
+                back = self._restart_at(state[:, 0], sigma)
                 sigma -= back
-                runner.linearize_at(state[:, 0])
             x = solution.x
             if x is None:
                 return self._fault(
@@ -419,10 +443,12 @@ class PredictiveController(Controller):
         # streaming task's replay restarts when its clock goes back, and pushes at the task
         # clock (docs/servo.md) must come in time order. The next restarted cycle sets it back
         # again from the measurement, so the QPs are those of a clock set back all the way.
-        rate = max(rate - back / self.sample_time, 0.0)
+        waiting = restart and level in _WAITING
+        if waiting:
+            rate = max(rate - back / self.sample_time, 0.0)
         self._delay += (1.0 - rate) * self.sample_time
         self._scaling = scaling
-        self._restarted = restart and level not in (Level.NOMINAL, Level.SOFT_TAIL)
+        self._restarted = waiting
         total = time.perf_counter() - start
         return StepResult(
             command=command,
@@ -438,11 +464,17 @@ class PredictiveController(Controller):
     def _cannot_wait(self, level: Level) -> bool:
         """Whether a pass at ``level`` starts again from the measurement (k = 1 only).
 
-        Any sweep's: with ``relinearize``, a re-linearised sweep that falls below the scaled
-        level starts again from the measurement too (the restart's rows then stay at q0).
+        A pass whose scaled QP had no solution but whose soft-state one had (the task cannot
+        wait within the bounds); not a task-relaxed or failed one (the task itself, or the
+        solver, failed: no clock to set back). Any sweep's: with ``relinearize``, a
+        re-linearised sweep starts again from the measurement too (its rows then stay at q0).
         """
-        below = (Level.SOFT_STATE, Level.TASK_RELAXED, Level.FAULT)
-        return self._restarts and level in below
+        return self._restarts and level == Level.SOFT_STATE
+
+    def _restart_at(self, q0: FloatArray, sigma: float) -> float:
+        """Linearise the cycle at the measured q0; how far the clock is set back [s]."""
+        self.runner.linearize_at(q0)
+        return self._clock_lead(q0, sigma)
 
     def _clock_lead(self, q0: FloatArray, sigma: float) -> float:
         r"""How far the task clock σ leads the end effector at q0 along the path [s].

@@ -18,9 +18,9 @@ Rungs, in order (:func:`fallback_ladder`):
    outside a bound (after a SOFT_STATE cycle) any hard state row is infeasible, and without
    this rung the arm would brake to rest outside the bound and every later cycle would fault.
 
-At k = 1 the predictive controller solves a cycle that falls below :attr:`Level.SCALED` once
-more, from the measurement (rows linearised at q0, the task clock on the end effector), before
-it accepts a lower level (:mod:`predik.controllers.predictive`, "Waiting at k = 1").
+At k = 1 the predictive controller solves a cycle that falls to :attr:`Level.SOFT_STATE` once
+more, from the measurement (rows linearised at q0, the task clock on the end effector), and
+keeps the better of the two (:mod:`predik.controllers.predictive`, "Waiting at k = 1").
 
 :class:`FallbackLadder` is the definition: each rung's QP built from the nominal one by its
 transform and solved in order. The predictive controller runs it in place,
@@ -84,8 +84,9 @@ class ScalingWeights(NamedTuple):
     """Penalties on slowing down.
 
     Attributes:
-        linear: w of the exact penalty ``w Σ Δt̄_i (1 - s_i)`` [cost per second of lost time].
-        quadratic: Weight of ``Σ Δt̄_i (1 - s_i)²`` (strict convexity).
+        linear: w of the exact penalty ``w Σ Δt̄_i (1 - s_i)`` in the scaled rung [cost per
+            second of lost time].
+        quadratic: Weight of ``Σ Δt̄_i (1 - s_i)²`` in the scaled rung (strict convexity).
         soft_linear: w in the soft-state rung (:meth:`in_soft_state`).
         soft_quadratic: The quadratic weight in the soft-state rung.
     """
@@ -96,18 +97,17 @@ class ScalingWeights(NamedTuple):
     soft_quadratic: float = 3.0
 
     def in_soft_state(self) -> ScalingWeights:
-        """The weights of the soft-state rung, where slowing down costs less than a bound.
+        """The weights of the soft-state rung, where slowing down should cost less than a bound.
 
         There the bound rows are soft, with the solver's exact penalty (DAQP's ``w_soft`` = 10
         per unit of violation: a row is relaxed only where its multiplier would exceed it). A
-        bound that blocks the task's progress has for multiplier what slowing down costs per
-        unit of the bound it gives up, about (w + 2q(1 − s)) / ‖ẋ_d‖ for a distance row: with
-        the nominal weights (1e4, 1e2) far above 10, so that the solver kept s ≈ 1 and relaxed
-        the bound (it drove an arm through an obstacle, docs/obstacles.md). With (1, 3) the
-        task slows down first, and a bound is relaxed only by what even stopping the task
-        cannot avoid. Chosen among (1, 1), (1, 3), (1, 10), (10, 10) and (100, 1) on four
-        cases (docs/design.md, "Fallbacks"): a smaller quadratic weight let one k = 3 run on
-        the paper's arm fall to ``task_relaxed``, larger ones relaxed a distance row by 1–2 mm.
+        bound that blocks the task's progress has for multiplier what slowing down would save
+        per unit of the bound given up; the scaled rung's weights make that far more than 10,
+        so that with them the solver kept s ≈ 1 and relaxed the bound, and drove an arm
+        through an obstacle. With these the task slows down first on the runs measured
+        (docs/design.md, "Fallbacks", which says how they were chosen). They are not derived
+        from ``w_soft`` or from the task's speed: another solver penalty, or a much slower
+        task, may need others.
         """
         return self._replace(linear=self.soft_linear, quadratic=self.soft_quadratic)
 
