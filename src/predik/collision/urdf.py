@@ -40,6 +40,7 @@ import numpy as np
 from ..exceptions import InvalidInputError, RobotModelError
 from ..robots.chain import JointChain
 from ..robots.pinocchio import PinocchioRobot, _is_mimic
+from ..tasks.orientation import skew
 from ..validation import FloatArray
 from .bodies import IntArray
 from .shapes import rotation_onto_z
@@ -224,7 +225,7 @@ class UrdfBodies:
             self._model, self._data, joint, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
         ).reshape(6, self.n_joints)
         lever = np.asarray(point, dtype=float) - self._data.oMi[joint].translation
-        return jacobian[:3] - _skew(lever) @ jacobian[3:]
+        return jacobian[:3] - skew(lever) @ jacobian[3:]
 
     def point_jacobians(self, q: FloatArray, bodies: IntArray, points: FloatArray) -> FloatArray:
         """Batched :meth:`point_jacobian`, ``(m, P, 3, n)``: ``M_j ⊙ (J_v + J_ω × p)``.
@@ -415,10 +416,6 @@ _LEVI_CIVITA = np.zeros((3, 3, 3))
 _LEVI_CIVITA[0, 1, 2] = _LEVI_CIVITA[1, 2, 0] = _LEVI_CIVITA[2, 0, 1] = 1.0
 _LEVI_CIVITA[0, 2, 1] = _LEVI_CIVITA[2, 1, 0] = _LEVI_CIVITA[1, 0, 2] = -1.0
 _LEVI_CIVITA_ROWS = _LEVI_CIVITA.transpose(1, 2, 0).reshape(9, 3)  # row jk: ε_ijk over i
-
-
-def _skew(w: FloatArray) -> FloatArray:
-    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
 def _default_srdf(urdf: Path) -> Path | None:

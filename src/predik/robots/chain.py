@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from ..exceptions import RobotModelError
+from ..tasks.orientation import skew
 from ..validation import FloatArray
 
 
@@ -67,7 +68,7 @@ class JointChain:
             motion = np.zeros((4, 4, 4))  # C, A, B, D
             if np.linalg.norm(angular) > 0.5:  # revolute: a unit axis through the origin
                 axis = angular / np.linalg.norm(angular)
-                K = _skew(axis)
+                K = skew(axis)
                 motion[0, :3, :3], motion[0, 3, 3] = np.eye(3) + K @ K, 1.0
                 motion[1, :3, :3], motion[2, :3, :3] = -K @ K, K
                 self._revolute[j] = True
@@ -129,8 +130,4 @@ class JointChain:
         return jacobians
 
 
-def _skew(a: FloatArray) -> FloatArray:
-    return np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
-
-
-_SKEW = np.array([_skew(e).ravel() for e in np.eye(3)])  # o @ _SKEW: [o]× flattened, (3, 9)
+_SKEW = skew(np.eye(3)).reshape(3, 9)  # o @ _SKEW: [o]× flattened, (3, 9)
