@@ -14,11 +14,14 @@ import numpy as np
 import numpy.typing as npt
 from numpy.typing import ArrayLike
 
+from .. import compiled as _compiled
 from ..exceptions import InvalidInputError
 from ..robots.planar import PlanarArm
 from ..validation import FloatArray
 
 IntArray = npt.NDArray[np.int_]
+
+_Z = np.array([0.0, 0.0, 1.0])  # a planar arm's joint axis
 
 
 @runtime_checkable
@@ -83,6 +86,7 @@ class PlanarLinks:
         if not (np.isfinite(radii).all() and (radii > 0.0).all()):
             raise InvalidInputError(f"link radii must be positive [m], got {radius!r}")
         self.robot, self.radii, self.n_joints = robot, radii, n
+        self._lengths = np.asarray(robot.link_lengths, dtype=float)
         self._joints_at: tuple[tuple[int, ...], bytes] = ((), b"")
         self._joints_cache: FloatArray = np.zeros((0, 3))
         self.names = tuple(f"link {i + 1}" for i in range(n))
@@ -153,6 +157,33 @@ class PlanarLinks:
         before = np.concatenate(([0.0], reach[:-1]))  # joint 0 to joint l
         levers = reach[:, None] - before[None, :] + self.radii[:, None]
         return np.where(np.arange(self.n_joints) <= np.arange(self.n_joints)[:, None], levers, 0.0)
+
+    def joint_support(self) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
+        """Joint l moves link b iff l ≤ b; every joint turns."""
+        n = self.n_joints
+        return np.tri(n, dtype=bool), np.ones(n, dtype=bool)
+
+    def capsule_motions(
+        self, q: FloatArray, compiled: bool = True
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """The links' axes and the joints' (z, at each joint), ``(m, n, 3)`` four times.
+
+        ``compiled``: by :func:`predik.compiled.planar_motions` where numba is installed.
+        """
+        configurations = np.atleast_2d(np.asarray(q, dtype=float))
+        if compiled and _compiled.AVAILABLE:
+            start, end, axes, origins = (np.empty((*configurations.shape, 3)) for _ in range(4))
+            _compiled.planar_motions(
+                np.ascontiguousarray(configurations), self._lengths, start, end, axes, origins
+            )
+            return start, end, axes, origins
+        first, last = self.axes(configurations)
+        return (
+            np.ascontiguousarray(first),
+            np.ascontiguousarray(last),
+            np.ascontiguousarray(np.broadcast_to(_Z, first.shape)),
+            np.ascontiguousarray(first),
+        )
 
     def point_jacobian(self, q: FloatArray, body: int, point: FloatArray) -> FloatArray:
         """Joint l ≤ body turns the point about z at its origin o_l: ẑ × (p − o_l)."""

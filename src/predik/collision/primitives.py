@@ -39,7 +39,9 @@ from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
+import numpy.typing as npt
 
+from .. import compiled as _compiled
 from ..validation import FloatArray
 from .bodies import CollisionBodies
 from .shapes import Capsule, HalfSpace, Obstacle, Sphere
@@ -84,6 +86,35 @@ class NormalJacobians(Protocol):
         self, q: FloatArray, bodies: Any, points: FloatArray, normals: FloatArray
     ) -> FloatArray:
         """``nᵀ J_p`` ``(m, P, n)`` of points ``(m, P, 3)`` on bodies ``(P,)``, normals n."""
+        ...
+
+
+@runtime_checkable
+class JointMotions(Protocol):
+    """Bodies that give their capsules' axes and each joint's world axis and origin.
+
+    That is what the compiled kernel needs: with them ``nᵀ J_p`` is, on joint l that moves the
+    body, n · (ω_l × (p − o_l)) (revolute) or n · ω_l (prismatic), which
+    :func:`predik.compiled.pair_distances` computes pair by pair.
+    """
+
+    def joint_support(self) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]] | None:
+        """Whether joint l moves body b ``(B, n)`` and which joints turn ``(n,)``.
+
+        None if the joints' motions do not give the bodies' (mimic joints).
+        """
+        ...
+
+    def capsule_motions(
+        self, q: FloatArray, compiled: bool = True
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """Capsule axes and joint motions at configurations ``(m, n)``, all C-contiguous.
+
+        Each capsule's axis start and end ``(m, B, 3)``, each joint's world axis ω_l and
+        origin o_l ``(m, n, 3)``.
+
+        ``compiled``: by :mod:`predik.compiled` where numba is installed (else NumPy).
+        """
         ...
 
 
@@ -310,6 +341,12 @@ class FastPairs:
         segments: Their axes and radii in their own frames.
         obstacles: The scene's obstacles.
         self_pairs: The checked self pairs ``(i, j)`` (empty: none).
+        compiled: Compute the pairs with :func:`predik.compiled.pair_distances` where numba
+            is installed and the bodies give their joints' motions (:class:`JointMotions`,
+            with :class:`CapsuleAxes`); False: always the NumPy code, the reference.
+
+    Attributes:
+        compiled: Whether :meth:`distances` runs the compiled kernel.
     """
 
     def __init__(
@@ -318,6 +355,7 @@ class FastPairs:
         segments: Segments,
         obstacles: Sequence[Obstacle],
         self_pairs: Sequence[tuple[int, int]],
+        compiled: bool = True,
     ) -> None:
         self.bodies, self.segments = bodies, segments
         self._axes = bodies.axes if isinstance(bodies, CapsuleAxes) else None
@@ -378,6 +416,46 @@ class FastPairs:
         self._inverse_square = _inverse_square(segments.end - segments.start)[:, None]
         inverse = self._inverse_square[:, 0]
         self._self_inverse = (inverse[self._self_1], inverse[self._self_2])
+        support = bodies.joint_support() if isinstance(bodies, JointMotions) else None
+        self.compiled = bool(
+            compiled and _compiled.AVAILABLE and self._axes is not None and support is not None
+        )
+        if self.compiled:
+            assert support is not None
+            assert isinstance(bodies, JointMotions)
+            self._capsule_motions = bodies.capsule_motions
+            self._kernel_tables(kind, pairs, *support)
+
+    def _kernel_tables(
+        self,
+        kind: npt.NDArray[np.int_],
+        self_pairs: npt.NDArray[np.int_],
+        support: npt.NDArray[np.bool_],
+        revolute: npt.NDArray[np.bool_],
+    ) -> None:
+        """The constant arguments of :func:`predik.compiled.pair_distances`, then its warm-up.
+
+        The pairs in the scene's order: each body with each obstacle, then the self pairs.
+        """
+        n_bodies, count = self._n_bodies, self._count
+        kinds = np.array([_compiled.SPHERE, _compiled.CAPSULE, _compiled.PLANE, _compiled.SKIP])
+        self._pair_kind = np.concatenate(
+            (np.tile(kinds[kind], n_bodies), np.full(len(self_pairs), _compiled.SELF))
+        ).astype(np.intp)
+        self._pair_first = self._first.astype(np.intp)
+        self._pair_other = np.concatenate(
+            (np.tile(np.arange(count), n_bodies), self._self_2)
+        ).astype(np.intp)
+        # A half-space's unit normal rides in the capsules' start column (both per obstacle).
+        self._kernel_start = np.where((kind == 2)[:, None], self._unit, self._start)
+        self._kernel_end = np.ascontiguousarray(self._end)
+        self._support = np.ascontiguousarray(support, dtype=bool)
+        self._revolute = np.ascontiguousarray(revolute, dtype=bool)
+        self._body_inverse = np.ascontiguousarray(self._inverse_square[:, 0])
+        self._body_radius = np.ascontiguousarray(self.segments.radius, dtype=float)
+        # Compile (or load numba's cache) now, not in the first control cycle.
+        n = self.bodies.n_joints
+        self.distances(np.zeros((1, n)), np.zeros(1), True, np.inf)
 
     def obstacle_positions(self, times: FloatArray) -> FloatArray:
         """The obstacles' frame origins, ``(m, O, 3)`` (``(1, O, 3)`` if none moves)."""
@@ -451,6 +529,8 @@ class FastPairs:
         which the rigid motion's nᵀ J does not see.
         """
         m, n = q.shape[0], self.bodies.n_joints
+        if self.compiled:
+            return self._compiled_distances(q, times, gradients, reach)
         if self._axes is not None:
             start, end = self._axes(q)
         else:
@@ -504,6 +584,40 @@ class FastPairs:
         if beyond:
             gradient[far] = 0.0
         return distance, gradient, exact
+
+    def _compiled_distances(
+        self, q: FloatArray, times: FloatArray, gradients: bool, reach: float
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`distances` by :func:`predik.compiled.pair_distances` (same contract)."""
+        m, count, n = q.shape[0], self._pair_kind.size, self.bodies.n_joints
+        start, end, axes, origins = self._capsule_motions(q)
+        distance, lower = np.empty((m, count)), np.empty((m, count))
+        gradient = np.empty((m, count, n))
+        _compiled.pair_distances(
+            start,
+            end,
+            self._body_radius,
+            self._body_inverse,
+            axes,
+            origins,
+            self._revolute,
+            self._support,
+            self._pair_first,
+            self._pair_kind,
+            self._pair_other,
+            np.ascontiguousarray(self.obstacle_positions(times)),
+            self._kernel_start,
+            self._kernel_end,
+            self._radius,
+            self._obstacle_inverse,
+            self._height,
+            reach,
+            gradients,
+            distance,
+            gradient,
+            lower,
+        )
+        return distance, gradient, lower
 
     def _lower_bounds(self, lower: FloatArray) -> FloatArray:
         """``-inf`` on the coal pairs, which this does not compute."""

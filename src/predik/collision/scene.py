@@ -84,6 +84,9 @@ class CollisionScene:
             the margin by what the arm can move over a horizon; ``inf`` computes every pair.
         fast: Use the closed-form path where every body is a capsule or a sphere (see the
             module); False: coal for every pair.
+        compiled: On the fast path, compute the pairs by the compiled kernel of
+            :mod:`predik.compiled` where numba (the ``[fast]`` extra) is installed; False:
+            the NumPy code, the reference (the same numbers to rounding).
     """
 
     bodies: CollisionBodies
@@ -91,6 +94,7 @@ class CollisionScene:
     self_collision: bool = True
     reach: float = 0.5
     fast: bool = True
+    compiled: bool = True
 
     def __post_init__(self) -> None:
         if find_spec("coal") is None:
@@ -131,6 +135,7 @@ class CollisionScene:
             ],
             dtype=bool,
         )
+        self._any_constant = bool(self._constant.any())
         # Per obstacle, the bodies whose pair with it is never reported (both fixed).
         self._constant_bodies = [
             [
@@ -171,6 +176,7 @@ class CollisionScene:
                 segments,
                 self.obstacles,
                 self.bodies.self_pairs if self.self_collision else (),
+                compiled=self.compiled,
             )
         )
 
@@ -255,7 +261,7 @@ class CollisionScene:
             distance, gradient, separation = self._coal_distances(
                 configurations, times, gradients, ~self._constant
             )
-        if self._constant.any():
+        if self._any_constant:
             distance[:, self._constant], gradient[:, self._constant] = np.inf, 0.0
         if not math.isfinite(np.add.reduce(configurations, None) + np.add.reduce(times, None)):
             # A configuration or time that is not finite has no distance (the broad phase
@@ -290,7 +296,7 @@ class CollisionScene:
 
     def _separation(self, lower: FloatArray) -> FloatArray:
         """The lower bounds ``(m, P)``, ``inf`` on the pairs never reported."""
-        return np.where(self._constant, np.inf, lower) if self._constant.any() else lower
+        return np.where(self._constant, np.inf, lower) if self._any_constant else lower
 
     def _coal_distances(
         self,

@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
+import numpy.typing as npt
 
 from ..exceptions import InvalidInputError, RobotModelError
 from ..robots.chain import JointChain
@@ -117,7 +118,9 @@ class UrdfBodies:
                 if support > 0:
                     start = int(self._model.joints[int(support)].idx_v)
                     mask[b, start : start + int(self._model.joints[int(support)].nv)] = True
-        self._mask = mask
+        self._mask: npt.NDArray[np.bool_] = mask
+        self._frames_at: tuple[tuple[int, ...], bytes] = ((), b"")
+        self._frames_cache: FloatArray = np.zeros(0)
         self._kinematics_at: tuple[tuple[int, ...], bytes] = ((), b"")
         self._kinematics_cache: tuple[FloatArray, FloatArray, FloatArray] = (
             np.zeros(0),
@@ -131,6 +134,7 @@ class UrdfBodies:
                 ends[b, :, 2], ends[b, :, 3] = (-half, half), 1.0
             # The axis ends in the joint frames, homogeneous columns: (B, 4, 2).
             self._ends = self._local @ ends.transpose(0, 2, 1)
+            self._local_ends = np.ascontiguousarray(self._ends[:, :3].transpose(0, 2, 1))
 
     @property
     def fixed_bodies(self) -> tuple[int, ...]:
@@ -159,13 +163,61 @@ class UrdfBodies:
         if key == self._kinematics_at:
             return self._kinematics_cache
         if self._chain is not None and configurations.shape[0] >= BATCHED_FROM:
-            every = self._chain.frames(configurations)
+            every = self._joint_frames(configurations)
             frames, twists = every[:, self._placing], self._chain.world_jacobians(every)
         else:
             frames, twists = self._pinocchio_kinematics(configurations)
         rows = np.concatenate((twists[:, :3], _LEVI_CIVITA_ROWS @ twists[:, 3:]), axis=1)
         self._kinematics_at, self._kinematics_cache = key, (frames, twists, rows)
         return frames, twists, rows
+
+    def _joint_frames(self, configurations: FloatArray) -> FloatArray:
+        """Every joint's world placement ``(m, J, 4, 4)`` by the joint chain.
+
+        The last configurations' result is kept for the next call at the same q.
+        """
+        assert self._chain is not None
+        key = (configurations.shape, configurations.tobytes())
+        if key != self._frames_at:
+            self._frames_at, self._frames_cache = key, self._chain.frames(configurations)
+        return self._frames_cache
+
+    def joint_support(self) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]] | None:
+        """Whether joint l moves body b ``(B, n)`` and which joints turn ``(n,)``.
+
+        None with mimic joints (one joint's motion moves several coordinates).
+        """
+        if self._chain is None:
+            return None
+        return self._mask, self._chain.revolute
+
+    def capsule_motions(
+        self, q: FloatArray, compiled: bool = True
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """The capsules' axes ``(m, B, 3)`` twice, the joints' world axes and origins twice.
+
+        The latter ``(m, n, 3)``; for ``shapes="capsules"`` and no mimic joints.
+
+        ``compiled``: by :func:`predik.compiled.chain_motions` where numba is installed.
+        """
+        chain = self._chain
+        if chain is None or self.shapes != "capsules":
+            raise InvalidInputError(
+                "capsule motions need shapes='capsules' and a robot without mimic joints"
+            )
+        configurations = np.atleast_2d(np.asarray(q, dtype=float))
+        m, count = configurations.shape[0], len(self.names)
+        if compiled and chain.compiled:
+            start, end = np.empty((m, count, 3)), np.empty((m, count, 3))
+            axes, origins = np.empty((m, self.n_joints, 3)), np.empty((m, self.n_joints, 3))
+            chain.capsule_motions(
+                configurations, self._joint, self._local_ends, start, end, axes, origins
+            )
+            return start, end, axes, origins
+        first, last = self.axes(configurations)
+        turns, about = chain.motions(self._joint_frames(configurations))
+        contiguous = np.ascontiguousarray
+        return contiguous(first), contiguous(last), turns, about
 
     def _pinocchio_kinematics(self, configurations: FloatArray) -> tuple[FloatArray, FloatArray]:
         """The placing joints' frames and the world Jacobians by Pinocchio, one by one."""
@@ -200,7 +252,11 @@ class UrdfBodies:
         """The capsules' axis ends in the world, ``(m, B, 3)`` twice (``shapes="capsules"``)."""
         if self.shapes != "capsules":
             raise InvalidInputError("axes exist for shapes='capsules' only")
-        frames = self._kinematics(q)[0]
+        configurations = np.atleast_2d(np.asarray(q, dtype=float))
+        if self._chain is not None:  # the placing joints' frames only, without Jacobians
+            frames = self._joint_frames(configurations)[:, self._placing]
+        else:
+            frames = self._kinematics(configurations)[0]
         ends = frames[:, self._slot, :3] @ self._ends  # (m, B, 3, 2)
         return ends[..., 0], ends[..., 1]
 

@@ -26,6 +26,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from .. import compiled as _compiled
 from ..collision.bodies import IntArray
 from ..collision.scene import CollisionScene
 from ..exceptions import InvalidInputError
@@ -74,6 +75,9 @@ class DistanceRows(CycleRows):
         self.pairs_per_instant = min(pairs_per_instant, scene.n_pairs)
         self.instants: FloatArray = np.unique(extra)
         self._model: PredictionModel | None = None
+        self._compiled = scene.compiled and _compiled.AVAILABLE
+        if self._compiled:  # compile (or load numba's cache) now, not in a control cycle
+            _warm_up()
         lever_bounds = getattr(scene.bodies, "lever_bounds", None)
         levers = None if lever_bounds is None else lever_bounds()  # (B, n) or None
         shape = (len(scene.bodies.names), scene.bodies.n_joints)
@@ -128,6 +132,7 @@ class DistanceRows(CycleRows):
             return
         c = model.grid.n_control
         self._L, self._F = model.at(self.times(model), 0)  # (r, k), (r, c)
+        self._L, self._F = np.ascontiguousarray(self._L), np.ascontiguousarray(self._F)
         # q̂ = L_0c ξ0 + F_0c û: F_0c is lower triangular with a positive diagonal.
         self._to_steps = np.linalg.inv(self._F[:c])
         self._times, self._model = self.times(model), model
@@ -140,6 +145,7 @@ class DistanceRows(CycleRows):
         # and per pair how much closer its objects may come before one is within reach.
         self._certified_at = np.zeros((rows, model.n_joints + 1))
         self._slack = np.full((rows, self.scene.n_pairs), -np.inf)
+        self._where, self._clear = np.empty((rows, model.n_joints + 1)), np.empty(rows, bool)
 
     def linearization_points(self, cycle: Cycle, model: PredictionModel) -> FloatArray:
         """q̂_i at the control instants, then q̌(τ) at the further instants, ``(r, n)``."""
@@ -175,6 +181,9 @@ class DistanceRows(CycleRows):
         self._prepare(model)
         # The workspace writes the changing rows' bounds every cycle: all are rewritten here.
         out.upper[:] = np.inf
+        if self._compiled:
+            self._write_compiled(cycle, model, out)
+            return
         out.lower[:] = -np.inf
         per, n, c = self.pairs_per_instant, model.n_joints, model.grid.n_control
         points = self.linearization_points(cycle, model)  # (r, n)
@@ -215,6 +224,45 @@ class DistanceRows(CycleRows):
         slack = (gradient @ offset[:, :, None])[..., 0]  # ∇dᵀ(q̂ − L ξ0)
         out.lower.reshape(-1, per)[near] = self.margin - distance + slack
 
+    def _write_compiled(self, cycle: Cycle, model: PredictionModel, out: RowBlock) -> None:
+        """:meth:`write` by the kernels of :mod:`predik.compiled` (the same rows)."""
+        per, n, c = self.pairs_per_instant, model.n_joints, model.grid.n_control
+        points = np.ascontiguousarray(self.linearization_points(cycle, model))
+        where, clear = self._where, self._clear
+        A, lower = out.A.reshape(-1, per, c, n), out.lower.reshape(-1, per)
+        if self._levers is None:  # no certificates: the scene is asked every cycle
+            where[:, :n], where[:, n] = points, cycle.time + self._times
+        elif _compiled.certify(
+            points,
+            cycle.time,
+            self._times,
+            self._certified_at,
+            self._levers,
+            self._slack,
+            where,
+            clear,
+        ):
+            lower[...] = -np.inf
+            if self._written:
+                A[...], self._written = 0.0, False
+            return
+        found = self.scene.distances(points, where[:, n])  # (r, P), (r, P, n)
+        self._written = _compiled.distance_rows(
+            found.distance,
+            found.gradient,
+            found.separation,
+            float(self.scene.reach),
+            where,
+            self._certified_at,
+            self._slack,
+            self._F,
+            self._L,
+            np.ascontiguousarray(cycle.state, dtype=float),
+            self.margin,
+            A,
+            lower,
+        )
+
     def _clear_instants(self, where: FloatArray) -> np.ndarray:
         """The instants at which no pair can be within reach, by the last cycle that found none.
 
@@ -231,3 +279,11 @@ class DistanceRows(CycleRows):
             return np.zeros(self._times.size, dtype=bool)
         moved = np.abs(where - self._certified_at) @ self._levers.T  # (r, P)
         return np.asarray((moved < self._slack).all(axis=1))
+
+
+def _warm_up() -> None:
+    """Run the compiled kernels of :meth:`DistanceRows.write` once on tiny inputs."""
+    one, row = np.ones(1, dtype=bool), np.zeros((1, 1))
+    _compiled.certify(row, 0.0, np.zeros(1), np.zeros((1, 2)), np.zeros((1, 2)), row, row, one)
+    found = (row, np.zeros((1, 1, 1)), row, 0.5, np.zeros((1, 2)), np.zeros((1, 2)), row.copy())
+    _compiled.distance_rows(*found, row, row, row, 0.0, np.zeros((1, 1, 1, 1)), row.copy())

@@ -27,7 +27,9 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
+from .. import compiled as _compiled
 from ..exceptions import RobotModelError
 from ..tasks.orientation import skew
 from ..validation import FloatArray
@@ -39,9 +41,11 @@ class JointChain:
     Args:
         model: A Pinocchio model whose joints each have one velocity coordinate (mimic joints
             are refused: their motion follows another joint's, which this does not model).
+        compiled: Compute :meth:`frames` by :func:`predik.compiled.chain_frames` where numba
+            is installed; False: the NumPy code, the reference.
     """
 
-    def __init__(self, model: Any) -> None:
+    def __init__(self, model: Any, compiled: bool = True) -> None:
         import pinocchio as pin
 
         count = int(model.njoints)
@@ -81,6 +85,15 @@ class JointChain:
         self._basis = basis.reshape(count, 4, 16)
         self._count = count
         self._serial = all(self.parents[j] == j - 1 for j in range(1, count))  # one branch
+        self.compiled = compiled and _compiled.AVAILABLE
+        self._parents = np.array(self.parents, dtype=np.intp)
+        self._columns = self.columns.astype(np.intp)
+        self._local_axes = np.ascontiguousarray(self._axes)
+        self.revolute: npt.NDArray[np.bool_] = np.zeros(self.n_joints, dtype=bool)
+        """Per column of q: whether its joint turns (else it slides)."""
+        self.revolute[self.columns[1:]] = self._revolute[1:]
+        if self.compiled:  # compile (or load numba's cache) now, not in a control cycle
+            self.frames(np.zeros((1, self.n_joints)))
 
     def frames(self, q: FloatArray) -> FloatArray:
         """The joints' world placements ``(m, J, 4, 4)`` (joint 0, the universe: identity).
@@ -88,6 +101,15 @@ class JointChain:
         Args:
             q: Configurations ``(m, n)`` in predik's coordinates (a continuous joint's angle).
         """
+        if self.compiled:
+            frames = np.empty((q.shape[0], self._count, 4, 4))
+            angles = np.ascontiguousarray(q[:, self.columns[1:]], dtype=float)
+            _compiled.chain_frames(angles, self._parents, self._basis, frames)
+            return frames
+        return self.frames_plain(q)
+
+    def frames_plain(self, q: FloatArray) -> FloatArray:
+        """:meth:`frames` in NumPy (the compiled kernel's reference)."""
         m, count = q.shape[0], self._count
         angles = q[:, self.columns[1:]]  # (m, J - 1)
         weights = np.empty((m, count - 1, 1, 4))  # 1, cos q, sin q, q
@@ -110,6 +132,47 @@ class JointChain:
                 if parents[j]:
                     frames[:, j] = frames[:, parents[j]] @ frames[:, j]
         return frames
+
+    def capsule_motions(
+        self,
+        q: FloatArray,
+        joints: npt.NDArray[np.int_],
+        ends: FloatArray,
+        start: FloatArray,
+        end: FloatArray,
+        axes: FloatArray,
+        origins: FloatArray,
+    ) -> None:
+        """Axes of capsules on the joints and the joints' motions, by the compiled kernel.
+
+        Writes ``start`` and ``end`` ``(m, B, 3)``: the world ends of segments attached to
+        pinocchio joints ``joints`` ``(B,)`` at ``ends`` ``(B, 2, 3)`` in their frames, and
+        :meth:`motions` into ``axes`` and ``origins``.
+        """
+        m = q.shape[0]
+        _compiled.chain_motions(
+            np.ascontiguousarray(q[:, self.columns[1:]], dtype=float),
+            self._parents,
+            self._basis,
+            self._local_axes,
+            self._columns,
+            np.ascontiguousarray(joints, dtype=np.intp),
+            ends,
+            np.empty((m, self._count, 4, 4)),
+            start,
+            end,
+            axes,
+            origins,
+        )
+
+    def motions(self, frames: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Per column of q, its joint's world axis ω_j = R_j a and origin o_j, ``(m, n, 3)``."""
+        axes = np.empty((frames.shape[0], self.n_joints, 3))
+        origins = np.empty_like(axes)
+        columns = self.columns[1:]
+        axes[:, columns] = (frames[:, 1:, :3, :3] @ self._axes[1:, :, None])[..., 0]
+        origins[:, columns] = frames[:, 1:, :3, 3]
+        return axes, origins
 
     def world_jacobians(self, frames: FloatArray) -> FloatArray:
         """Pinocchio's ``data.J`` of each configuration, ``(m, 6, n)``, from :meth:`frames`."""
