@@ -84,6 +84,30 @@ def test_a_cycle_run_can_replace_the_tail() -> None:
     assert (run_.levels == 0).all()  # all nominal: no soft-tail cycle with the viable tail
 
 
+def test_a_run_with_distance_rows_records_the_cycles_that_ask_the_scene(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """``asked`` flags exactly the cycles in which the scene's distances were evaluated."""
+    from predik.collision import CollisionScene
+
+    calls: list[float] = []
+    original = CollisionScene.distances
+
+    def counting(self, q, t=0.0, gradients=True):
+        calls.append(float(np.min(t)))  # the first control instant: one step after the cycle
+        return original(self, q, t, gradients)
+
+    monkeypatch.setattr(CollisionScene, "distances", counting)
+    run_ = cycle.run_cycle(2, scenario="planar4-obstacle")
+    assert run_.asked is not None
+    assert run_.asked.shape == run_.cycle_time.shape == (3000,)
+    # one evaluation per asking cycle (the term asks every instant at once), in cycle order
+    asking = np.flatnonzero(run_.asked)
+    assert len(calls) == asking.size > 100
+    np.testing.assert_array_equal(np.round(np.array(calls) / 1e-3).astype(int) - 1, asking)
+    assert cycle.run_cycle(1, scenario="planar4-obstacle", controller="pinv").asked is None
+
+
 def test_scaling_case_and_plot(tmp_path: Path) -> None:
     row = scaling.time_case(4, 2, 5, 10, cycles=6)
     assert row["variables"] == 4 * 5
@@ -121,6 +145,15 @@ def test_quick_bench_through_the_cli(tmp_path: Path, monkeypatch: pytest.MonkeyP
         expected = viable["cycle_time_s"][key] / zero["cycle_time_s"][key]
         assert viable["ratio_to_zero_tail"][key] == pytest.approx(expected)
     assert (tmp_path / "bench_scaling.png").stat().st_size > 10_000
+    # with distance rows, then without: the ratios, the near (asking) cycles' median among them
+    avoiding = next(c for c in data["cases"] if "ratio_to_ignoring_obstacles" in c)
+    ignoring = data["cases"][data["cases"].index(avoiding) + 1]
+    assert ignoring["controller"] == "predictive-ignoring-obstacles"
+    near = avoiding["asking_cycles"]
+    assert 0 < near["count"] < avoiding["cycles"]
+    assert avoiding["ratio_to_ignoring_obstacles"]["asking_median"] == pytest.approx(
+        near["median"] / ignoring["cycle_time_s"]["median"]
+    )
     if importlib.util.find_spec("pinocchio") is not None:  # the fallback levels on the Panda
         levels = {(row["case"], row["level"]): row for row in data["fallback_levels"]}
         assert levels["fast-circle", "scaled"]["cycles"] > 500

@@ -9,6 +9,7 @@ import pytest
 
 pin = pytest.importorskip("pinocchio")
 
+from predik import compiled  # noqa: E402
 from predik.exceptions import RobotModelError  # noqa: E402
 from predik.robots.chain import JointChain  # noqa: E402
 from predik.robots.pinocchio import PinocchioRobot  # noqa: E402
@@ -29,15 +30,35 @@ def _pinocchio_configuration(model, q: np.ndarray) -> np.ndarray:
 
 
 def _assert_matches_pinocchio(model, configurations: np.ndarray) -> None:
-    chain = JointChain(model)
-    frames = chain.frames(configurations)
-    jacobians = chain.world_jacobians(frames)
-    data = model.createData()
-    for q, placed, jacobian in zip(configurations, frames, jacobians, strict=True):
-        pin.computeJointJacobians(model, data, _pinocchio_configuration(model, q))
-        expected = np.array([data.oMi[j].homogeneous for j in range(model.njoints)])
-        np.testing.assert_allclose(placed, expected, atol=1e-13)
-        np.testing.assert_allclose(jacobian, data.J, atol=1e-13)
+    """Both paths of the frames (compiled where numba is installed, NumPy) and the joints'
+    world axes and origins (the compiled kernel's inputs) against Pinocchio."""
+    kernels = [False, True] if compiled.AVAILABLE else [False]
+    for kernel in kernels:
+        chain = JointChain(model, compiled=kernel)
+        assert chain.compiled == kernel
+        frames = chain.frames(configurations)
+        jacobians = chain.world_jacobians(frames)
+        axes, origins = chain.motions(frames)
+        data = model.createData()
+        for q, placed, jacobian, turns, about in zip(
+            configurations, frames, jacobians, axes, origins, strict=True
+        ):
+            pin.computeJointJacobians(model, data, _pinocchio_configuration(model, q))
+            expected = np.array([data.oMi[j].homogeneous for j in range(model.njoints)])
+            np.testing.assert_allclose(placed, expected, atol=1e-13)
+            np.testing.assert_allclose(jacobian, data.J, atol=1e-13)
+            for j in range(1, model.njoints):
+                # data.J's column: (v, ω) of the joint's unit motion at the world origin;
+                # a revolute joint's ω is its axis, and v = o × ω places it at its origin.
+                column = model.joints[j].idx_v
+                v, w = data.J[:3, column], data.J[3:, column]
+                if chain.revolute[column]:
+                    np.testing.assert_allclose(turns[column], w, atol=1e-13)
+                    np.testing.assert_allclose(v, np.cross(about[column], w), atol=1e-12)
+                    np.testing.assert_allclose(about[column], data.oMi[j].translation)
+                else:
+                    np.testing.assert_allclose(turns[column], v, atol=1e-13)
+                    np.testing.assert_allclose(w, 0.0, atol=1e-13)
 
 
 @pytest.mark.parametrize("name", ["panda", "ur5"])

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from predik import PlanarArm
+from predik import PlanarArm, compiled
 from predik.collision import (
     Box,
     Capsule,
@@ -19,6 +19,19 @@ from predik.collision import (
 )
 
 pytest.importorskip("coal")
+
+# Each closed-form test runs the compiled kernel (where numba is installed) and the NumPy code.
+PATHS = pytest.mark.parametrize(
+    "kernel",
+    [
+        pytest.param(
+            True,
+            id="compiled",
+            marks=pytest.mark.skipif(not compiled.AVAILABLE, reason="needs numba ([fast])"),
+        ),
+        pytest.param(False, id="numpy"),
+    ],
+)
 
 ARM = PlanarArm([1.0, 1.0, 1.0, 1.0])
 RADIUS = 0.05
@@ -51,13 +64,15 @@ def axes_cross(scene: CollisionScene, distance: np.ndarray) -> np.ndarray:
     return np.abs(distance + radii) < 1e-9
 
 
-def test_the_planar_fast_path_equals_coal_distances_and_gradients() -> None:
+@PATHS
+def test_the_planar_fast_path_equals_coal_distances_and_gradients(kernel: bool) -> None:
     """Links against spheres, a capsule, a half-space, a moving sphere and each other, at 200
     random configurations and times: distances to 1e-9 m, gradients to 1e-8."""
     bodies = PlanarLinks(ARM, RADIUS, self_collision=True)
-    fast = CollisionScene(bodies, planar_obstacles(), reach=np.inf)
+    fast = CollisionScene(bodies, planar_obstacles(), reach=np.inf, compiled=kernel)
     reference = CollisionScene(bodies, planar_obstacles(), reach=np.inf, fast=False)
     assert fast.fast_path
+    assert fast.compiled_path == kernel
     assert not reference.fast_path
     rng = np.random.default_rng(10)
     q = rng.uniform(-2.0, 2.0, size=(200, 4))
@@ -71,9 +86,11 @@ def test_the_planar_fast_path_equals_coal_distances_and_gradients() -> None:
     assert any(pair.other is not None for pair in fast.pairs)
 
 
-def test_fast_gradients_are_the_finite_differences_of_fast_distances() -> None:
+@PATHS
+def test_fast_gradients_are_the_finite_differences_of_fast_distances(kernel: bool) -> None:
     bodies = PlanarLinks(ARM, RADIUS, self_collision=True)
-    scene = CollisionScene(bodies, planar_obstacles(), reach=np.inf)
+    scene = CollisionScene(bodies, planar_obstacles(), reach=np.inf, compiled=kernel)
+    assert scene.compiled_path == kernel
     rng = np.random.default_rng(11)
     h = 1e-6
     for q in rng.uniform(-2.0, 2.0, size=(20, 4)):
@@ -91,13 +108,15 @@ def test_fast_gradients_are_the_finite_differences_of_fast_distances() -> None:
         np.testing.assert_allclose(found.gradient, numeric, atol=1e-6)
 
 
-def test_box_pairs_go_to_coal_and_the_rest_stays_closed_form() -> None:
+@PATHS
+def test_box_pairs_go_to_coal_and_the_rest_stays_closed_form(kernel: bool) -> None:
     """A box among the obstacles: its pairs by coal (as the reference), the others fast."""
     obstacles = [*planar_obstacles(), Box([0.0, 2.5, 0.0], [0.4, 0.4, 0.4])]
     bodies = PlanarLinks(ARM, RADIUS)
-    fast = CollisionScene(bodies, obstacles, reach=np.inf)
+    fast = CollisionScene(bodies, obstacles, reach=np.inf, compiled=kernel)
     reference = CollisionScene(bodies, obstacles, reach=np.inf, fast=False)
     assert fast.fast_path
+    assert fast.compiled_path == kernel
     q = np.random.default_rng(12).uniform(-2.0, 2.0, size=(50, 4))
     found, expected = fast.distances(q, 0.5), reference.distances(q, 0.5)
     np.testing.assert_allclose(found.distance, expected.distance, atol=1e-9)
@@ -160,11 +179,15 @@ def test_segment_segment_is_the_true_distance_also_when_parallel(p0, p1, q0, q1)
     np.testing.assert_allclose(found.second - found.first, found.distance * found.normal)
 
 
-def test_degenerate_normals_are_the_documented_ones() -> None:
+@PATHS
+def test_degenerate_normals_are_the_documented_ones(kernel: bool) -> None:
     """A disc centred on a link's axis: the in-plane perpendicular of the link; two links
     crossing in the plane: their common perpendicular z (d is locally constant there)."""
     q = np.array([0.0, 0.0, 0.0, 0.0])  # the arm along x
-    scene = CollisionScene(PlanarLinks(ARM, RADIUS), [Sphere([0.5, 0.0], 0.1)], reach=np.inf)
+    scene = CollisionScene(
+        PlanarLinks(ARM, RADIUS), [Sphere([0.5, 0.0], 0.1)], reach=np.inf, compiled=kernel
+    )
+    assert scene.compiled_path == kernel
     found = scene.distances(q)
     np.testing.assert_allclose(found.distance[0], -0.15)
     # u₁ = x: the least aligned world axes are y and z, the highest (z) is taken: n = x × z.
@@ -317,21 +340,24 @@ def test_capsules_check_the_same_link_pairs_as_the_meshes(panda) -> None:
     assert not links(capsules) & _disabled_links(capsules.srdf)
 
 
-def test_urdf_capsules_fast_path_equals_coal(panda) -> None:
+@PATHS
+def test_urdf_capsules_fast_path_equals_coal(panda, kernel: bool) -> None:
     """Capsule links against a sphere, a capsule, a table and each other (self pairs), the
     sphere moving: the fast path equals coal's capsule distances and gradients, and the
     gradients are finite differences."""
     from predik.collision.urdf import UrdfBodies
 
-    capsules = UrdfBodies(panda, shapes="capsules")
+    capsules = UrdfBodies(panda, shapes="capsules", compiled=kernel)
     obstacles = [
         Sphere([0.3, 0.0, 0.6], 0.1, motion=Waypoints([0.0, 1.0], [[0.3, 0, 0.6], [0, 0.3, 0.5]])),
         Capsule([0.4, -0.3, 0.2], [0.4, 0.3, 0.5], 0.05),
         HalfSpace([0.0, 0.0, 1.0], [0.0, 0.0, 0.1]),
     ]
-    fast = CollisionScene(capsules, obstacles, reach=np.inf)
+    fast = CollisionScene(capsules, obstacles, reach=np.inf, compiled=kernel)
     reference = CollisionScene(capsules, obstacles, reach=np.inf, fast=False)
     assert fast.fast_path
+    assert fast.compiled_path == kernel
+    assert capsules._chain.compiled == kernel  # the joints' frames: NumPy on the reference
     assert not CollisionScene(UrdfBodies(panda), obstacles).fast_path  # meshes: coal
     q = panda_configurations(panda, 40, 22)
     t = np.linspace(0.0, 1.0, 40)
@@ -402,15 +428,18 @@ def test_urdf_point_jacobians_batch_the_single_ones(panda, shapes: str) -> None:
     )
 
 
+@PATHS
 @pytest.mark.parametrize("self_collision", [False, True])
-def test_the_bounding_sphere_prefilter_keeps_the_exact_broad_phase(self_collision: bool) -> None:
+def test_the_bounding_sphere_prefilter_keeps_the_exact_broad_phase(
+    self_collision: bool, kernel: bool
+) -> None:
     """Spheres and capsules only (the prefilter's case): configurations where every
     obstacle pair is beyond reach (the prefilter skips them all) and ones where some are
     near read exactly what the all-pairs scene reads within reach, inf beyond."""
     obstacles = [Sphere([0.4, 1.1], 0.3), Capsule([2.5, -1.0, -0.2], [2.9, 1.0, 0.3], 0.1)]
     bodies = PlanarLinks(ARM, RADIUS, self_collision=self_collision)
-    near = CollisionScene(bodies, obstacles, reach=0.2)
-    every = CollisionScene(bodies, obstacles, reach=np.inf)
+    near = CollisionScene(bodies, obstacles, reach=0.2, compiled=kernel)
+    every = CollisionScene(bodies, obstacles, reach=np.inf, compiled=kernel)
     q = np.random.default_rng(15).uniform(-3.0, 3.0, size=(300, 4))
     a, b = near.distances(q), every.distances(q)
     beyond = b.distance > 0.2
@@ -424,3 +453,25 @@ def test_the_bounding_sphere_prefilter_keeps_the_exact_broad_phase(self_collisio
     np.testing.assert_array_equal(
         near.distances(q, gradients=False).distance, a.distance
     )  # and without gradients
+
+
+def test_urdf_geometry_of_spheres_takes_the_fast_path_as_meshes() -> None:
+    """A URDF whose collision objects are spheres: shapes="meshes" keeps them as they are,
+    the closed-form path (NumPy: its joints' motions are for capsules) equals coal."""
+    from pathlib import Path
+
+    from predik.collision.urdf import UrdfBodies
+    from predik.robots.pinocchio import PinocchioRobot
+
+    robot = PinocchioRobot(Path(__file__).parent / "data" / "spheres_arm.urdf", "tool")
+    bodies = UrdfBodies(robot)
+    obstacles = [Sphere([0.3, 0.0, 0.1], 0.05), HalfSpace([0.0, 0.0, 1.0], [0.0, 0.0, -0.2])]
+    fast = CollisionScene(bodies, obstacles, reach=np.inf)
+    reference = CollisionScene(bodies, obstacles, reach=np.inf, fast=False)
+    assert fast.fast_path
+    assert not fast.compiled_path
+    q = np.random.default_rng(16).uniform(-3.0, 3.0, size=(30, 2))
+    found, expected = fast.distances(q), reference.distances(q)
+    assert np.isfinite(found.distance).any()
+    np.testing.assert_allclose(found.distance, expected.distance, atol=1e-9)
+    np.testing.assert_allclose(found.gradient, expected.gradient, atol=1e-8)

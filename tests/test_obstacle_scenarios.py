@@ -652,13 +652,19 @@ def test_an_empty_collision_table_checks_self_collision_and_a_floor_under_the_ba
     assert not result.metrics["clearance_pair"].startswith("panda_link0")
 
 
-@pytest.mark.parametrize("fast", [True, False])
-def test_distances_at_a_nan_configuration_or_time_are_nan(fast: bool) -> None:
+@pytest.mark.parametrize(
+    ("fast", "kernel"),
+    [(True, True), (True, False), (False, False)],
+    ids=["compiled", "numpy", "coal"],
+)
+def test_distances_at_a_nan_configuration_or_time_are_nan(fast: bool, kernel: bool) -> None:
     """They read inf (beyond reach, clear); the finite configurations keep their numbers."""
     from predik.robots.planar import PlanarArm
 
     arm = PlanarArm([1.0, 1.0])
-    scene = CollisionScene(PlanarLinks(arm, 0.05), [Sphere([0, 1.5], 0.1)], reach=2.0, fast=fast)
+    scene = CollisionScene(
+        PlanarLinks(arm, 0.05), [Sphere([0, 1.5], 0.1)], reach=2.0, fast=fast, compiled=kernel
+    )
     q = np.array([[0.0, 0.0], [np.nan, 0.0], [0.0, 0.0]])
     found = scene.distances(q, np.array([0.0, 0.0, np.inf]))
     assert np.isnan(found.distance[1:]).all()

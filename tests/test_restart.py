@@ -312,8 +312,9 @@ def nan_in_the_stretch(start: int) -> tuple[list[Level], float]:
     assert "NaN" in got.status
     assert np.isfinite(got.command).all()
     # Both brake from the last valid state moved ahead by its command (those agree to 1e-10:
-    # the braking command, computed per sample, differed by 2.4e-9, measured).
-    np.testing.assert_allclose(got.command, reference.command, rtol=0.0, atol=1e-8)
+    # the braking command, computed per sample, differed by 2.4e-9 with the NumPy distance
+    # rows and by 1.2e-8 with the compiled ones, whose rounding differs, measured).
+    np.testing.assert_allclose(got.command, reference.command, rtol=0.0, atol=5e-8)
     assert got.time_scaling == 0.0
     assert fast.delay == pytest.approx(delay + T, abs=1e-15)  # the clock stopped
     # The joints brake from the last valid state; then both controllers alike.

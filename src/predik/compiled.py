@@ -14,12 +14,21 @@ and the tests run both on the same inputs:
   pair) from each joint's world axis ω_l and origin o_l: column l of :math:`n^T J_p` is
   :math:`n \cdot (\omega_l \times (p - o_l))` for a revolute joint, :math:`n \cdot \omega_l`
   for a prismatic one, on the joints that move the body;
-- :func:`chain_frames` is :meth:`predik.robots.chain.JointChain.frames`.
+- :func:`chain_frames` is :meth:`predik.robots.chain.JointChain.frames_plain`, and
+  :func:`chain_motions` adds the capsules' axes and the joints' world axes and origins to it
+  (:meth:`~predik.robots.chain.JointChain.motions`, ``UrdfBodies.axes``);
+  :func:`planar_motions` is the same for a planar arm
+  (:meth:`predik.collision.bodies.PlanarLinks.capsule_motions` with ``compiled=False``);
+- :func:`certify` is ``DistanceRows._clear_instants`` and
+  :func:`distance_rows` the rest of :meth:`~predik.cycle.distance.DistanceRows.write`.
 
 Without numba (``pip install "predik[fast]"``) :data:`AVAILABLE` is False and the callers keep
-their NumPy code. The kernels compile once per process on their first call (numba caches the
-machine code on disk, so later processes load it); :func:`warm_up` makes that happen when a
-scene is built rather than in the first control cycle.
+their NumPy code; ``compiled=False`` on a :class:`~predik.collision.scene.CollisionScene` or a
+:class:`~predik.robots.chain.JointChain` chooses it too. The kernels compile once per process
+on their first call (numba caches the machine code on disk, beside this module or in the
+user's cache, and later processes load it from there); the callers make that first call
+when they are built (a scene's pairs, a joint chain, the distance rows), not in the first
+control cycle.
 """
 
 from __future__ import annotations
@@ -216,6 +225,8 @@ def pair_distances(
                 if h1 < h0:
                     c1x, c1y, c1z = p0x + ux, p0y + uy, p0z + uz
                 d = min(h0, h1) - r1
+                if math.isnan(h0) or math.isnan(h1):  # as np.minimum (min() drops a NaN)
+                    d = math.nan
                 nx, ny, nz = nux, nuy, nuz
                 c2x, c2y, c2z = c1x, c1y, c1z
             else:
@@ -302,7 +313,7 @@ def chain_frames(angles: Any, parents: Any, basis: Any, frames: Any) -> None:
 
 @_jit
 def planar_motions(q: Any, lengths: Any, start: Any, end: Any, axes: Any, origins: Any) -> None:
-    r"""A planar arm's link axes and joint motions, written in place.
+    r"""A planar arm's link axes and joint motions, written in place (q's width: n).
 
     Link l runs from joint l to joint l + 1: :math:`p_{l+1} = p_l + a_l (\cos φ_l, \sin φ_l,
     0)`, φ_l = q_1 + … + q_l; joint l turns about z at p_l.
@@ -435,6 +446,12 @@ def certify(
 
 
 @_jit
+def _after(a: float, b: float) -> bool:
+    """Whether a sorts after b as in ``np.argsort``: ascending, NaN last."""
+    return a > b or (math.isnan(a) and not math.isnan(b))
+
+
+@_jit
 def distance_rows(
     distance: Any,
     gradient: Any,
@@ -508,7 +525,7 @@ def distance_rows(
         # the nearest pairs first, by insertion (a stable sort of a few entries)
         for p in range(count):
             k = p
-            while per < count and k > 0 and distance[i, order[k - 1]] > distance[i, p]:
+            while per < count and k > 0 and _after(distance[i, order[k - 1]], distance[i, p]):
                 order[k] = order[k - 1]
                 k -= 1
             order[k] = p

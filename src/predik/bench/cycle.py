@@ -7,6 +7,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from ..controllers import PredictiveController
+from ..cycle.distance import DistanceRows
 from ..qp.problem import QuadraticProgram
 from ..scenarios.builtin import get_builtin
 from ..simulation import simulate
@@ -30,6 +31,9 @@ class CycleRun:
         problems: Copies of the kept cycles' QPs.
         problem_cycles: Index of the cycle of each kept QP.
         problem_statuses: ``"optimal"`` for a kept QP of a nominal cycle, else ``"fallback"``.
+        asked: Per cycle, whether its distance rows asked the scene (the cycles near an
+            obstacle; :attr:`~predik.cycle.distance.DistanceRows.asked`), ``(N,)``; None
+            without distance rows.
     """
 
     scenario: str
@@ -42,6 +46,7 @@ class CycleRun:
     problems: list[QuadraticProgram] = field(default_factory=list)
     problem_cycles: list[int] = field(default_factory=list)
     problem_statuses: list[str] = field(default_factory=list)
+    asked: np.ndarray | None = None
 
 
 def summary(times: FloatArray) -> dict[str, float]:
@@ -84,12 +89,24 @@ def run_cycle(
             kept.append((done - 1, problem.copy()))
 
     keeping = bool(keep_every) and predictive is not None
+    rows = [] if predictive is None else predictive.builder.cycle_rows
+    distance_rows = next((term for term in rows if isinstance(term, DistanceRows)), None)
+    asked: list[bool] = []
+
+    def watch(done: int, total: int) -> None:
+        # Every cycle (progress_every = 1), after its step(), outside its timed part.
+        if keeping:
+            keep(done, total)
+        if distance_rows is not None and len(asked) < done:
+            asked.append(distance_rows.asked)
+
+    watching = keeping or distance_rows is not None
     result = simulate(
         ctrl,
         sc.initial_state(ctrl.order),
         scenario=sc.name,
-        progress=keep if keeping else None,
-        progress_every=keep_every or 1,
+        progress=watch if watching else None,
+        progress_every=1 if distance_rows is not None else keep_every or 1,
     )
     log = result.log
     levels = np.asarray(log.level, dtype=int)
@@ -105,4 +122,5 @@ def run_cycle(
         problem_cycles=[cycle for cycle, _ in kept],
         # NOMINAL cycles are the ones DAQP solved "optimal" with every hard row.
         problem_statuses=["optimal" if levels[c] == 0 else "fallback" for c, _ in kept],
+        asked=None if distance_rows is None else np.array(asked, dtype=bool),
     )

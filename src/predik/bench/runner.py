@@ -128,8 +128,10 @@ def obstacle_cases(
     """The predictive cycle with distance rows against the same controller without them.
 
     On each of :data:`OBSTACLE_SCENARIOS` (k = 2) the two alternate, so that both see the same
-    load; the ratio of their medians and p99 is the price of the rows. Without the ``[robots]``
-    extra the Panda's case is skipped with a message.
+    load; the ratio of their medians and p99 is the price of the rows, and the ratio of the
+    median of the cycles that ask the scene (``asking_median``: those near an obstacle) to the
+    median without rows its price where it is paid. Without the ``[robots]`` extra the Panda's
+    case is skipped with a message.
     """
     cases: list[dict[str, Any]] = []
     for scenario in OBSTACLE_SCENARIOS:
@@ -143,16 +145,24 @@ def obstacle_cases(
         except (ImportError, InvalidInputError, ScenarioError) as error:  # no [robots] extra
             echo(f"{scenario}: skipped ({error!r})")
             continue
-        avoiding, ignoring = report(quietest(with_rows)), report(quietest(without))
+        best = quietest(with_rows)
+        avoiding, ignoring = report(best), report(quietest(without))
         ratio = {
             key: avoiding["cycle_time_s"][key] / ignoring["cycle_time_s"][key]
             for key in ("median", "p99")
         }
         avoiding["ratio_to_ignoring_obstacles"] = ratio
+        # The cycles that ask the scene are the ones near an obstacle: their median is the
+        # price of the rows there, which the whole run's median dilutes.
+        assert best.asked is not None
+        near = best.cycle_time[best.asked]
+        ratio["asking_median"] = float(np.median(near)) / ignoring["cycle_time_s"]["median"]
+        avoiding["asking_cycles"] = {"count": int(near.size), **bench_cycle.summary(near)}
         cases += [avoiding, ignoring]
         echo(
             f"{scenario} k = 2: with distance rows / without, whole cycle = "
-            f"{ratio['median']:.2f} (medians), {ratio['p99']:.2f} (p99)"
+            f"{ratio['median']:.2f} (medians), {ratio['p99']:.2f} (p99); the {near.size} "
+            f"cycles that ask the scene: {ratio['asking_median']:.2f} (their median)"
         )
     return cases
 

@@ -42,6 +42,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .. import compiled as _compiled
+from ..exceptions import InvalidInputError
 from ..validation import FloatArray
 from .bodies import CollisionBodies
 from .shapes import Capsule, HalfSpace, Obstacle, Sphere
@@ -590,6 +591,13 @@ class FastPairs:
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         """:meth:`distances` by :func:`predik.compiled.pair_distances` (same contract)."""
         m, count, n = q.shape[0], self._pair_kind.size, self.bodies.n_joints
+        centres = np.ascontiguousarray(self.obstacle_positions(times))
+        # The kernel does not check its indices: the shapes are checked here.
+        if q.ndim != 2 or q.shape[1] != n or centres.shape[0] not in (1, m):
+            raise InvalidInputError(
+                f"q must be (m, {n}) with one time per configuration, got q of shape "
+                f"{q.shape} and {np.shape(times)} times"
+            )
         start, end, axes, origins = self._capsule_motions(q)
         distance, lower = np.empty((m, count)), np.empty((m, count))
         gradient = np.empty((m, count, n))
@@ -605,7 +613,7 @@ class FastPairs:
             self._pair_first,
             self._pair_kind,
             self._pair_other,
-            np.ascontiguousarray(self.obstacle_positions(times)),
+            centres,
             self._kernel_start,
             self._kernel_end,
             self._radius,

@@ -85,8 +85,10 @@ class CollisionScene:
         fast: Use the closed-form path where every body is a capsule or a sphere (see the
             module); False: coal for every pair.
         compiled: On the fast path, compute the pairs by the compiled kernel of
-            :mod:`predik.compiled` where numba (the ``[fast]`` extra) is installed; False:
-            the NumPy code, the reference (the same numbers to rounding).
+            :mod:`predik.compiled` where numba (the ``[fast]`` extra) is installed and the
+            bodies give their joints' motions; False: the NumPy code, the reference (the same
+            numbers to rounding). The bodies' own kinematics follow their own setting
+            (``UrdfBodies(..., compiled=False)`` for NumPy joint frames).
     """
 
     bodies: CollisionBodies
@@ -184,6 +186,11 @@ class CollisionScene:
     def fast_path(self) -> bool:
         """Whether :meth:`distances` takes the closed-form path (every body a capsule/sphere)."""
         return self._fast_pairs is not None
+
+    @property
+    def compiled_path(self) -> bool:
+        """Whether the closed-form path runs the compiled kernel (numba, ``compiled=True``)."""
+        return self._fast_pairs is not None and self._fast_pairs.compiled
 
     @property
     def n_pairs(self) -> int:

@@ -44,6 +44,7 @@ from ..robots.pinocchio import PinocchioRobot, _is_mimic
 from ..tasks.orientation import skew
 from ..validation import FloatArray
 from .bodies import IntArray
+from .primitives import place, segments_of
 from .shapes import rotation_onto_z
 
 
@@ -56,6 +57,9 @@ class UrdfBodies:
             ``srdf/*.srdf`` next to the URDF's folder if there is exactly one.
         shapes: ``"meshes"``: the geometry itself (convex hulls); ``"capsules"``: one bounding
             capsule per link (see the module), for the fast path.
+        compiled: Compute the joints' placements by the compiled
+            :class:`~predik.robots.chain.JointChain` where numba is installed; False: its NumPy
+            code, the reference.
     """
 
     def __init__(
@@ -63,6 +67,7 @@ class UrdfBodies:
         robot: PinocchioRobot,
         srdf: str | Path | None = None,
         shapes: Literal["meshes", "capsules"] = "meshes",
+        compiled: bool = True,
     ) -> None:
         import pinocchio as pin
 
@@ -111,7 +116,9 @@ class UrdfBodies:
         self._slot = np.searchsorted(self._placing, self._joint)
         self._placing_joints = [int(j) for j in self._placing]
         self._mimic = any(_is_mimic(self._model, j) for j in range(1, self._model.njoints))
-        self._chain = None if self._mimic else JointChain(self._model)
+        self._chain = None if self._mimic else JointChain(self._model, compiled=compiled)
+        # Meshes that are all capsules and spheres have axes too (the scene's fast path).
+        self._segments = segments_of(self._shapes) if shapes == "meshes" else None
         mask = np.zeros((len(self.names), self.n_joints), dtype=bool)
         for b, joint in enumerate(self._joint):
             for support in self._model.supports[int(joint)]:
@@ -185,9 +192,10 @@ class UrdfBodies:
     def joint_support(self) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]] | None:
         """Whether joint l moves body b ``(B, n)`` and which joints turn ``(n,)``.
 
-        None with mimic joints (one joint's motion moves several coordinates).
+        None with mimic joints (one joint's motion moves several coordinates) and for
+        ``shapes="meshes"`` (:meth:`capsule_motions` is for capsules).
         """
-        if self._chain is None:
+        if self._chain is None or self.shapes != "capsules":
             return None
         return self._mask, self._chain.revolute
 
@@ -249,10 +257,23 @@ class UrdfBodies:
         )
 
     def axes(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """The capsules' axis ends in the world, ``(m, B, 3)`` twice (``shapes="capsules"``)."""
-        if self.shapes != "capsules":
-            raise InvalidInputError("axes exist for shapes='capsules' only")
+        """The capsules' axis ends in the world, ``(m, B, 3)`` twice.
+
+        With ``shapes="meshes"`` for geometry that is all capsules and spheres (a sphere's axis
+        is its centre, twice).
+        """
         configurations = np.atleast_2d(np.asarray(q, dtype=float))
+        if self.shapes != "capsules":
+            if self._segments is None:
+                raise InvalidInputError(
+                    "axes need capsules: shapes='capsules', or collision geometry that is all "
+                    "capsules and spheres"
+                )
+            rotations, positions = self.placements(configurations)
+            return (
+                place(rotations, positions, self._segments.start),
+                place(rotations, positions, self._segments.end),
+            )
         if self._chain is not None:  # the placing joints' frames only, without Jacobians
             frames = self._joint_frames(configurations)[:, self._placing]
         else:

@@ -44,6 +44,10 @@ class DistanceRows(CycleRows):
         pairs_per_instant: Rows per instant: the nearest pairs get them.
         instants: Further instants τ [s] (after now, within the prediction horizon) whose
             predicted configurations get rows too; those after the control horizon are soft.
+
+    Attributes:
+        asked: Whether the last :meth:`write` asked the scene (some instant's certificate had
+            run out) rather than finding every instant still clear.
     """
 
     def __init__(
@@ -75,6 +79,7 @@ class DistanceRows(CycleRows):
         self.pairs_per_instant = min(pairs_per_instant, scene.n_pairs)
         self.instants: FloatArray = np.unique(extra)
         self._model: PredictionModel | None = None
+        self.asked = False
         self._compiled = scene.compiled and _compiled.AVAILABLE
         if self._compiled:  # compile (or load numba's cache) now, not in a control cycle
             _warm_up()
@@ -179,6 +184,7 @@ class DistanceRows(CycleRows):
         (:meth:`_clear_instants`), the scene is not asked about it again.
         """
         self._prepare(model)
+        self.asked = False
         # The workspace writes the changing rows' bounds every cycle: all are rewritten here.
         out.upper[:] = np.inf
         if self._compiled:
@@ -197,6 +203,7 @@ class DistanceRows(CycleRows):
         # One instant's certificate has run out: the scene is asked about every instant,
         # which renews all certificates at once (a batched evaluation costs about the same
         # for one configuration as for all, so the asking cycles become fewer).
+        self.asked = True
         found = self.scene.distances(points, where[:, n])  # (r, P), (r, P, n)
         within = np.isfinite(found.distance).any(axis=1)
         near: slice | IntArray = slice(None)  # every instant, or those with a pair within reach
@@ -214,7 +221,8 @@ class DistanceRows(CycleRows):
         if not self._written:
             return
         if per < distance.shape[1]:  # the nearest pairs of each instant
-            nearest = np.argsort(distance, axis=1)[:, :per]  # (b, per)
+            # stable: pairs at the same distance keep the scene's order (as the kernel)
+            nearest = np.argsort(distance, axis=1, kind="stable")[:, :per]  # (b, per)
             picks = self._picks[: nearest.shape[0]]
             distance, gradient = distance[picks, nearest], gradient[picks, nearest]
         # Pairs beyond reach have distance inf and a zero gradient (the scene's contract):
@@ -246,6 +254,7 @@ class DistanceRows(CycleRows):
             if self._written:
                 A[...], self._written = 0.0, False
             return
+        self.asked = True
         found = self.scene.distances(points, where[:, n])  # (r, P), (r, P, n)
         self._written = _compiled.distance_rows(
             found.distance,

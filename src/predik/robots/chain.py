@@ -43,6 +43,9 @@ class JointChain:
             are refused: their motion follows another joint's, which this does not model).
         compiled: Compute :meth:`frames` by :func:`predik.compiled.chain_frames` where numba
             is installed; False: the NumPy code, the reference.
+
+    Attributes:
+        compiled: Whether :meth:`frames` runs the compiled kernel.
     """
 
     def __init__(self, model: Any, compiled: bool = True) -> None:
@@ -147,8 +150,11 @@ class JointChain:
 
         Writes ``start`` and ``end`` ``(m, B, 3)``: the world ends of segments attached to
         pinocchio joints ``joints`` ``(B,)`` at ``ends`` ``(B, 2, 3)`` in their frames, and
-        :meth:`motions` into ``axes`` and ``origins``.
+        :meth:`motions` into ``axes`` and ``origins``. Only with :attr:`compiled` (its NumPy
+        twin is :meth:`frames_plain`, :meth:`motions` and the bodies' own axes).
         """
+        if not self.compiled:
+            raise RobotModelError("capsule_motions needs the compiled chain (numba, compiled=True)")
         m = q.shape[0]
         _compiled.chain_motions(
             np.ascontiguousarray(q[:, self.columns[1:]], dtype=float),
