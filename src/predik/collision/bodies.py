@@ -172,7 +172,7 @@ class PlanarLinks:
         """
         configurations = np.atleast_2d(np.asarray(q, dtype=float))
         if compiled and _compiled.AVAILABLE:
-            start, end, axes, origins = (np.empty((*configurations.shape, 3)) for _ in range(4))
+            start, end, axes, origins = np.empty((4, *configurations.shape, 3))
             _compiled.planar_motions(
                 np.ascontiguousarray(configurations), self._lengths, start, end, axes, origins
             )

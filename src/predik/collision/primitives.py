@@ -599,7 +599,7 @@ class FastPairs:
                 f"{q.shape} and {np.shape(times)} times"
             )
         start, end, axes, origins = self._capsule_motions(q)
-        distance, lower = np.empty((m, count)), np.empty((m, count))
+        distance, lower = np.empty((2, m, count))
         gradient = np.empty((m, count, n))
         _compiled.pair_distances(
             start,

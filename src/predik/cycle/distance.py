@@ -151,6 +151,7 @@ class DistanceRows(CycleRows):
         self._certified_at = np.zeros((rows, model.n_joints + 1))
         self._slack = np.full((rows, self.scene.n_pairs), -np.inf)
         self._where, self._clear = np.empty((rows, model.n_joints + 1)), np.empty(rows, bool)
+        self._views: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None
 
     def linearization_points(self, cycle: Cycle, model: PredictionModel) -> FloatArray:
         """q̂_i at the control instants, then q̌(τ) at the further instants, ``(r, n)``."""
@@ -234,10 +235,13 @@ class DistanceRows(CycleRows):
 
     def _write_compiled(self, cycle: Cycle, model: PredictionModel, out: RowBlock) -> None:
         """:meth:`write` by the kernels of :mod:`predik.compiled` (the same rows)."""
-        per, n, c = self.pairs_per_instant, model.n_joints, model.grid.n_control
-        points = np.ascontiguousarray(self.linearization_points(cycle, model))
+        n = model.n_joints
+        if self.instants.size:
+            points = np.ascontiguousarray(self.linearization_points(cycle, model))
+        else:  # the control instants only: q̂ itself
+            points = np.ascontiguousarray(cycle.linearization, dtype=float)
         where, clear = self._where, self._clear
-        A, lower = out.A.reshape(-1, per, c, n), out.lower.reshape(-1, per)
+        A, lower = self._row_views(out, model)
         if self._levers is None:  # no certificates: the scene is asked every cycle
             where[:, :n], where[:, n] = points, cycle.time + self._times
         elif _compiled.certify(
@@ -271,6 +275,18 @@ class DistanceRows(CycleRows):
             A,
             lower,
         )
+
+    def _row_views(self, out: RowBlock, model: PredictionModel) -> tuple[FloatArray, FloatArray]:
+        """``out``'s matrix as ``(r, per, c, n)`` and its lower bounds as ``(r, per)``.
+
+        Kept while the workspace hands the same block (every cycle, where it writes in place).
+        """
+        views = self._views
+        if views is None or views[0] is not out.A or views[1] is not out.lower:
+            per, c = self.pairs_per_instant, model.grid.n_control
+            A = out.A.reshape(-1, per, c, model.n_joints)
+            views = self._views = (out.A, out.lower, A, out.lower.reshape(-1, per))
+        return views[2], views[3]
 
     def _clear_instants(self, where: FloatArray) -> np.ndarray:
         """The instants at which no pair can be within reach, by the last cycle that found none.
