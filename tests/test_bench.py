@@ -146,14 +146,20 @@ def test_quick_bench_through_the_cli(tmp_path: Path, monkeypatch: pytest.MonkeyP
         assert viable["ratio_to_zero_tail"][key] == pytest.approx(expected)
     assert (tmp_path / "bench_scaling.png").stat().st_size > 10_000
     # with distance rows, then without: the ratios, the near (asking) cycles' median among them
-    avoiding = next(c for c in data["cases"] if "ratio_to_ignoring_obstacles" in c)
-    ignoring = data["cases"][data["cases"].index(avoiding) + 1]
+    # and by the NumPy rows (the kernels' reference) after the run without
+    first = next(c for c in data["cases"] if "ratio_to_ignoring_obstacles" in c)
+    index = data["cases"].index(first)
+    ignoring, plain = data["cases"][index + 1], data["cases"][index + 2]
     assert ignoring["controller"] == "predictive-ignoring-obstacles"
-    near = avoiding["asking_cycles"]
-    assert 0 < near["count"] < avoiding["cycles"]
-    assert avoiding["ratio_to_ignoring_obstacles"]["asking_median"] == pytest.approx(
-        near["median"] / ignoring["cycle_time_s"]["median"]
-    )
+    assert first["compiled_kernels"] == (data["machine"]["numba"] is not None)
+    assert plain["compiled_kernels"] is False
+    for avoiding in (first, plain):
+        near = avoiding["asking_cycles"]
+        assert 0 < near["count"] < avoiding["cycles"]
+        assert avoiding["ratio_to_ignoring_obstacles"]["asking_median"] == pytest.approx(
+            near["median"] / ignoring["cycle_time_s"]["median"]
+        )
+    assert first["asking_cycles"]["count"] == plain["asking_cycles"]["count"]  # the same run
     if importlib.util.find_spec("pinocchio") is not None:  # the fallback levels on the Panda
         levels = {(row["case"], row["level"]): row for row in data["fallback_levels"]}
         assert levels["fast-circle", "scaled"]["cycles"] > 500

@@ -55,6 +55,11 @@ _DEGENERATE = 1e-12  # as predik.collision.primitives
 _PARALLEL = 1e-12
 
 
+def numba_version() -> str | None:
+    """The installed numba's version, None without it."""
+    return str(numba.__version__) if AVAILABLE else None
+
+
 def _jit(function: Callable[..., Any]) -> Callable[..., Any]:
     """``numba.njit`` with the on-disk cache; the plain function without numba."""
     if not AVAILABLE:

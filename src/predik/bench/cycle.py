@@ -64,15 +64,20 @@ def run_cycle(
     scenario: str = "paper-planar4",
     controller: str = "predictive",
     tail: Tail | None = None,
+    compiled: bool = True,
 ) -> CycleRun:
     """Closed loop of the whole task (``predik.simulate``, which times every ``step()``).
 
     Keeps a copy of the QP of every ``keep_every``-th cycle of a predictive controller (none
     for ``keep_every = 0`` or another controller). The plant is the integrator chain of the
     controller's order (1 for pink, whatever the requested order). ``tail`` replaces the
-    tail of the scenario's predictive grid (None: the scenario's own).
+    tail of the scenario's predictive grid (None: the scenario's own). ``compiled=False``
+    puts the scenario's collision scene on its NumPy path (the reference of the kernels).
     """
     sc = get_builtin(scenario)
+    if not compiled and sc.collision is not None:
+        scene = replace(sc.collision.scene, compiled=False)
+        sc = replace(sc, collision=replace(sc.collision, scene=scene))
     if tail is not None:
         grid = replace(sc.predictive.grid, tail=tail)
         sc = replace(sc, predictive=replace(sc.predictive, grid=grid))

@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import compiled as _compiled
 from ..exceptions import InvalidInputError, ScenarioError
 from . import cycle as bench_cycle
 from . import ladder as bench_ladder
@@ -59,6 +60,7 @@ def machine() -> dict[str, Any]:
         "openblas_threads": os.environ.get("OPENBLAS_NUM_THREADS"),
         "python": platform.python_version(),
         "numpy": np.__version__,
+        "numba": _compiled.numba_version(),
     }
 
 
@@ -130,40 +132,49 @@ def obstacle_cases(
     On each of :data:`OBSTACLE_SCENARIOS` (k = 2) the two alternate, so that both see the same
     load; the ratio of their medians and p99 is the price of the rows, and the ratio of the
     median of the cycles that ask the scene (``asking_median``: those near an obstacle) to the
-    median without rows its price where it is paid. Without the ``[robots]`` extra the Panda's
-    case is skipped with a message.
+    median without rows its price where it is paid. A third run, alternating with them, writes
+    the rows by the NumPy code (``compiled_kernels`` False), the reference of
+    :mod:`predik.compiled`. Without the ``[robots]`` extra the Panda's case is skipped with a
+    message.
     """
     cases: list[dict[str, Any]] = []
     for scenario in OBSTACLE_SCENARIOS:
         try:
-            with_rows, without = [], []
+            with_rows, without, plain = [], [], []
             for _ in range(repeats):
                 with_rows.append(bench_cycle.run_cycle(2, 0, scenario))
                 without.append(
                     bench_cycle.run_cycle(2, 0, scenario, "predictive-ignoring-obstacles")
                 )
+                plain.append(bench_cycle.run_cycle(2, 0, scenario, compiled=False))
         except (ImportError, InvalidInputError, ScenarioError) as error:  # no [robots] extra
             echo(f"{scenario}: skipped ({error!r})")
             continue
-        best = quietest(with_rows)
-        avoiding, ignoring = report(best), report(quietest(without))
-        ratio = {
-            key: avoiding["cycle_time_s"][key] / ignoring["cycle_time_s"][key]
-            for key in ("median", "p99")
-        }
-        avoiding["ratio_to_ignoring_obstacles"] = ratio
-        # The cycles that ask the scene are the ones near an obstacle: their median is the
-        # price of the rows there, which the whole run's median dilutes.
-        assert best.asked is not None
-        near = best.cycle_time[best.asked]
-        ratio["asking_median"] = float(np.median(near)) / ignoring["cycle_time_s"]["median"]
-        avoiding["asking_cycles"] = {"count": int(near.size), **bench_cycle.summary(near)}
-        cases += [avoiding, ignoring]
-        echo(
-            f"{scenario} k = 2: with distance rows / without, whole cycle = "
-            f"{ratio['median']:.2f} (medians), {ratio['p99']:.2f} (p99); the {near.size} "
-            f"cycles that ask the scene: {ratio['asking_median']:.2f} (their median)"
-        )
+        ignoring = report(quietest(without))
+        compared = []
+        for runs, compiled in ((with_rows, True), (plain, False)):
+            best = quietest(runs)
+            avoiding = report(best)
+            avoiding["compiled_kernels"] = compiled and _compiled.AVAILABLE
+            ratio = {
+                key: avoiding["cycle_time_s"][key] / ignoring["cycle_time_s"][key]
+                for key in ("median", "p99")
+            }
+            # The cycles that ask the scene are the ones near an obstacle: their median is
+            # the price of the rows there, which the whole run's median dilutes.
+            assert best.asked is not None
+            near = best.cycle_time[best.asked]
+            ratio["asking_median"] = float(np.median(near)) / ignoring["cycle_time_s"]["median"]
+            avoiding["ratio_to_ignoring_obstacles"] = ratio
+            avoiding["asking_cycles"] = {"count": int(near.size), **bench_cycle.summary(near)}
+            compared.append(avoiding)
+            path = "compiled kernels" if avoiding["compiled_kernels"] else "NumPy rows"
+            echo(
+                f"{scenario} k = 2 ({path}): with distance rows / without, whole cycle = "
+                f"{ratio['median']:.2f} (medians), {ratio['p99']:.2f} (p99); the {near.size} "
+                f"cycles that ask the scene: {ratio['asking_median']:.2f} (their median)"
+            )
+        cases += [compared[0], ignoring, compared[1]]
     return cases
 
 
