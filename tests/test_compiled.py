@@ -223,3 +223,20 @@ def test_a_half_space_at_a_nan_configuration_has_no_separation() -> None:
     ]
     assert np.isnan(found[0][0])
     np.testing.assert_array_equal(found[0], found[1])
+
+
+def test_read_only_inputs_compile_nothing_new() -> None:
+    """A read-only configuration (a broadcast, a buffer) is copied for the kernels: numba
+    would otherwise compile another machine code for it in the middle of a cycle."""
+    arm = PlanarArm([1.0, 1.0, 1.0])
+    scene = CollisionScene(PlanarLinks(arm, 0.05), [Sphere([0.5, 1.5], 0.2)], reach=1.0)
+    q = np.broadcast_to(np.array([0.1, 0.2, 0.3]), (4, 3))
+    assert not q.flags.writeable
+    kernels = (compiled.planar_motions, compiled.pair_distances)
+    before = [len(kernel.signatures) for kernel in kernels]
+    found = scene.distances(q)
+    assert [len(kernel.signatures) for kernel in kernels] == before
+    np.testing.assert_array_equal(found.distance, scene.distances(np.array(q)).distance)
+    assert compiled.as_argument(np.zeros(3)).flags.writeable
+    ints = np.arange(3)
+    assert compiled.as_argument(ints).dtype == np.float64

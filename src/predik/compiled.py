@@ -60,6 +60,23 @@ def numba_version() -> str | None:
     return str(numba.__version__) if AVAILABLE else None
 
 
+def as_argument(array: Any) -> Any:
+    """``array`` as a C-contiguous, writable float64 array (copied only if it is not one).
+
+    numba compiles one machine code per argument layout: a read-only array (a broadcast, a
+    buffer) would compile another one in the middle of a control cycle.
+    """
+    flags = getattr(array, "flags", None)
+    if (
+        flags is not None
+        and flags.c_contiguous
+        and flags.writeable
+        and getattr(array, "dtype", None) == np.float64
+    ):
+        return array
+    return np.array(array, dtype=np.float64, order="C")
+
+
 def _jit(function: Callable[..., Any]) -> Callable[..., Any]:
     """``numba.njit`` with the on-disk cache; the plain function without numba."""
     if not AVAILABLE:

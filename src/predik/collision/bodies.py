@@ -174,7 +174,7 @@ class PlanarLinks:
         if compiled and _compiled.AVAILABLE:
             start, end, axes, origins = np.empty((4, *configurations.shape, 3))
             _compiled.planar_motions(
-                np.ascontiguousarray(configurations), self._lengths, start, end, axes, origins
+                _compiled.as_argument(configurations), self._lengths, start, end, axes, origins
             )
             return start, end, axes, origins
         first, last = self.axes(configurations)

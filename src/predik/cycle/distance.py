@@ -237,9 +237,9 @@ class DistanceRows(CycleRows):
         """:meth:`write` by the kernels of :mod:`predik.compiled` (the same rows)."""
         n = model.n_joints
         if self.instants.size:
-            points = np.ascontiguousarray(self.linearization_points(cycle, model))
+            points = _compiled.as_argument(self.linearization_points(cycle, model))
         else:  # the control instants only: q̂ itself
-            points = np.ascontiguousarray(cycle.linearization, dtype=float)
+            points = _compiled.as_argument(cycle.linearization)
         where, clear = self._where, self._clear
         A, lower = self._row_views(out, model)
         if self._levers is None:  # no certificates: the scene is asked every cycle
@@ -270,7 +270,7 @@ class DistanceRows(CycleRows):
             self._slack,
             self._F,
             self._L,
-            np.ascontiguousarray(cycle.state, dtype=float),
+            _compiled.as_argument(cycle.state),
             self.margin,
             A,
             lower,
