@@ -475,3 +475,60 @@ def test_urdf_geometry_of_spheres_takes_the_fast_path_as_meshes() -> None:
     assert np.isfinite(found.distance).any()
     np.testing.assert_allclose(found.distance, expected.distance, atol=1e-9)
     np.testing.assert_allclose(found.gradient, expected.gradient, atol=1e-8)
+
+
+@pytest.mark.parametrize("shapes", ["meshes", "capsules"])
+def test_urdf_bodies_with_mimic_joints_give_distances_and_their_derivatives(shapes: str) -> None:
+    """A URDF with mimic joints (a coupled elbow, a mirrored finger) and collision geometry:
+    no compiled path (the joints' motions are not the coordinates'), the closed form equals
+    coal, and the gradients are the finite differences of the distances in predik's
+    coordinates (the mimic joints' chain rule)."""
+    from pathlib import Path
+
+    from predik.collision.urdf import UrdfBodies
+    from predik.robots.pinocchio import PinocchioRobot
+
+    robot = PinocchioRobot(Path(__file__).parent / "data" / "mimic_bodies.urdf", "tool")
+    bodies = UrdfBodies(robot, shapes=shapes)
+    assert bodies.joint_support() is None
+    obstacles = [Sphere([0.3, 0.0, 0.3], 0.05), Capsule([0.2, -0.2, 0.1], [0.2, 0.2, 0.1], 0.02)]
+    scene = CollisionScene(bodies, obstacles, reach=np.inf)
+    assert scene.fast_path == (shapes == "capsules")
+    assert not scene.compiled_path
+    rng = np.random.default_rng(17)
+    bounds = robot.bounds
+    q = rng.uniform(bounds.position_min, bounds.position_max, size=(6, robot.n_joints))
+    found = scene.distances(q)
+    reported = np.isfinite(found.distance)
+    assert reported.sum() > 10
+    if shapes == "capsules":
+        expected = CollisionScene(bodies, obstacles, reach=np.inf, fast=False).distances(q)
+        np.testing.assert_allclose(found.distance, expected.distance, atol=1e-9)
+    smooth = np.ones(scene.n_pairs, dtype=bool)
+    if shapes == "meshes":
+        # coal's normals on its cylinders are off by up to 3e-4 (GJK), whatever the step: the
+        # pairs of spheres (the hand and the fingers, which the mimic joints move) only.
+        import coal
+
+        sphere = [isinstance(shape, coal.Sphere) for shape in scene._body_shapes]
+        smooth = np.array(
+            [
+                sphere[pair.body] and (pair.other is None or sphere[pair.other])
+                for pair in scene.pairs
+            ]
+        )
+    assert (reported & smooth).sum() >= 2 * len(q)
+    h = 1e-6
+    for i in range(len(q)):
+        keep = reported[i] & smooth & ~axes_cross(scene, found.distance[i : i + 1])[0]
+        numeric = np.column_stack(
+            [
+                (
+                    scene.distances(q[i] + h * e, gradients=False).distance[keep]
+                    - scene.distances(q[i] - h * e, gradients=False).distance[keep]
+                )
+                / (2 * h)
+                for e in np.eye(robot.n_joints)
+            ]
+        )
+        np.testing.assert_allclose(found.gradient[i][keep], numeric, atol=2e-6)

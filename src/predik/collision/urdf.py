@@ -228,11 +228,16 @@ class UrdfBodies:
         return contiguous(first), contiguous(last), turns, about
 
     def _pinocchio_kinematics(self, configurations: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """The placing joints' frames and the world Jacobians by Pinocchio, one by one."""
+        """The placing joints' frames and the world Jacobians by Pinocchio, one by one.
+
+        With mimic joints the Jacobians are NaN: Pinocchio's ``data.J`` has a column per
+        joint there, not per coordinate, and the bodies' Jacobians come from
+        :meth:`_mimic_twists` (its chain rule) instead.
+        """
         pin = self._pin
         pins = self.robot.to_configuration(configurations)
         frames = np.empty((len(pins), self._placing.size, 4, 4))
-        twists = np.empty((len(pins), 6, self.n_joints))
+        twists = np.full((len(pins), 6, self.n_joints), np.nan)
         placing = self._placing_joints
         start = 1 if placing[0] == 0 else 0
         frames[:, :start] = np.eye(4)  # the world: joint 0
@@ -241,7 +246,8 @@ class UrdfBodies:
             update(model, data, configuration)
             placements = data.oMi.tolist()
             frames[i, start:] = [placements[joint].np for joint in placing[start:]]
-            twists[i] = data.J
+            if not self._mimic:
+                twists[i] = data.J
         self._jacobians_at = b""  # self._data now holds these configurations' last one
         return frames, twists
 
