@@ -108,6 +108,52 @@ def test_a_run_with_distance_rows_records_the_cycles_that_ask_the_scene(
     assert cycle.run_cycle(1, scenario="planar4-obstacle", controller="pinv").asked is None
 
 
+KERNELS = (
+    "pair_distances",
+    "chain_frames",
+    "chain_motions",
+    "planar_motions",
+    "certify",
+    "distance_rows",
+)
+
+
+@pytest.mark.parametrize(
+    "scenario",
+    [
+        "planar4-obstacle",
+        pytest.param("panda-obstacle", marks=[pytest.mark.slow, pytest.mark.robots]),
+    ],
+)
+def test_the_numpy_rows_run_calls_no_kernel(scenario: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``run_cycle(compiled=False)``, the benchmark's NumPy rows: no compiled kernel in its
+    cycles (the URDF bodies' frames included); only the built-in scene's own warm-up calls,
+    when the scenario is built."""
+    from predik import compiled
+
+    if not compiled.AVAILABLE:
+        pytest.skip("needs numba (the [fast] extra)")
+    if scenario.startswith("panda"):
+        pytest.importorskip("pinocchio")
+    calls = {name: 0 for name in KERNELS}
+    for name in KERNELS:
+        kernel = getattr(compiled, name)
+
+        def counting(*args, name=name, kernel=kernel):
+            calls[name] += 1
+            return kernel(*args)
+
+        monkeypatch.setattr(compiled, name, counting)
+    plain = cycle.run_cycle(2, scenario=scenario, compiled=False)
+    warm_up = sum(calls.values())
+    assert plain.compiled is False
+    assert warm_up <= 3  # pair_distances and the bodies' motions, once, when it was built
+    fast = cycle.run_cycle(2, scenario=scenario)
+    assert fast.compiled is True
+    assert sum(calls.values()) - warm_up > plain.cycle_time.size  # certify every cycle
+    np.testing.assert_array_equal(plain.asked, fast.asked)
+
+
 def test_scaling_case_and_plot(tmp_path: Path) -> None:
     row = scaling.time_case(4, 2, 5, 10, cycles=6)
     assert row["variables"] == 4 * 5
@@ -152,7 +198,7 @@ def test_quick_bench_through_the_cli(tmp_path: Path, monkeypatch: pytest.MonkeyP
     ignoring, plain = data["cases"][index + 1], data["cases"][index + 2]
     assert ignoring["controller"] == "predictive-ignoring-obstacles"
     assert first["compiled_kernels"] == (data["machine"]["numba"] is not None)
-    assert plain["compiled_kernels"] is False
+    assert plain["compiled_kernels"] is False  # the rows' path as the run took it
     for avoiding in (first, plain):
         near = avoiding["asking_cycles"]
         assert 0 < near["count"] < avoiding["cycles"]

@@ -240,3 +240,30 @@ def test_read_only_inputs_compile_nothing_new() -> None:
     assert compiled.as_argument(np.zeros(3)).flags.writeable
     ints = np.arange(3)
     assert compiled.as_argument(ints).dtype == np.float64
+
+
+def test_an_int_time_or_coal_s_distances_compile_nothing_in_a_cycle() -> None:
+    """The rows' kernels get a float time and C-ordered distances whatever the caller and
+    the scene's path (coal's come in another layout)."""
+    scenario = get_builtin("planar4-obstacle")
+    assert scenario.collision is not None
+    coal_scene = replace(scenario.collision.scene, fast=False)
+    on_coal = replace(scenario, collision=replace(scenario.collision, scene=coal_scene))
+    controller = on_coal.make_controller("predictive", 2)
+    rows = _distance_rows(controller)
+    assert rows.compiled
+    assert not coal_scene.fast_path
+    kernels = (compiled.certify, compiled.distance_rows)
+    before = [len(kernel.signatures) for kernel in kernels]
+    controller.reset(on_coal.initial_state(2))
+    controller.step(on_coal.initial_state(2), 0)  # an int time
+    asked: list[bool] = []
+    simulate(
+        controller,
+        on_coal.initial_state(2),
+        1.6,
+        progress=lambda done, total: asked.append(rows.asked),
+        progress_every=1,
+    )
+    assert sum(asked) > 5  # coal's distances reached the rows
+    assert [len(kernel.signatures) for kernel in kernels] == before

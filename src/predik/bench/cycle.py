@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
+from importlib.util import find_spec
 
 import numpy as np
 
+from ..collision.scene import CollisionScene
 from ..controllers import PredictiveController
 from ..cycle.distance import DistanceRows
 from ..qp.problem import QuadraticProgram
@@ -31,6 +33,7 @@ class CycleRun:
         problems: Copies of the kept cycles' QPs.
         problem_cycles: Index of the cycle of each kept QP.
         problem_statuses: ``"optimal"`` for a kept QP of a nominal cycle, else ``"fallback"``.
+        compiled: Whether the distance rows ran the compiled kernels (None without rows).
         asked: Per cycle, whether its distance rows asked the scene (the cycles near an
             obstacle; :attr:`~predik.cycle.distance.DistanceRows.asked`), ``(N,)``; None
             without distance rows.
@@ -46,7 +49,19 @@ class CycleRun:
     problems: list[QuadraticProgram] = field(default_factory=list)
     problem_cycles: list[int] = field(default_factory=list)
     problem_statuses: list[str] = field(default_factory=list)
+    compiled: bool | None = None
     asked: np.ndarray | None = None
+
+
+def numpy_scene(scene: CollisionScene) -> CollisionScene:
+    """``scene`` without compiled code: its pairs by NumPy, URDF bodies with NumPy frames."""
+    bodies = scene.bodies
+    if find_spec("pinocchio") is not None:  # URDF bodies exist only with it
+        from ..collision.urdf import UrdfBodies
+
+        if isinstance(bodies, UrdfBodies):
+            bodies = UrdfBodies(bodies.robot, bodies.srdf, bodies.shapes, compiled=False)
+    return replace(scene, bodies=bodies, compiled=False)
 
 
 def summary(times: FloatArray) -> dict[str, float]:
@@ -76,8 +91,7 @@ def run_cycle(
     """
     sc = get_builtin(scenario)
     if not compiled and sc.collision is not None:
-        scene = replace(sc.collision.scene, compiled=False)
-        sc = replace(sc, collision=replace(sc.collision, scene=scene))
+        sc = replace(sc, collision=replace(sc.collision, scene=numpy_scene(sc.collision.scene)))
     if tail is not None:
         grid = replace(sc.predictive.grid, tail=tail)
         sc = replace(sc, predictive=replace(sc.predictive, grid=grid))
@@ -127,5 +141,6 @@ def run_cycle(
         problem_cycles=[cycle for cycle, _ in kept],
         # NOMINAL cycles are the ones DAQP solved "optimal" with every hard row.
         problem_statuses=["optimal" if levels[c] == 0 else "fallback" for c, _ in kept],
+        compiled=None if distance_rows is None else distance_rows.compiled,
         asked=None if distance_rows is None else np.array(asked, dtype=bool),
     )

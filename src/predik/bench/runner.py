@@ -152,10 +152,10 @@ def obstacle_cases(
             continue
         ignoring = report(quietest(without))
         compared = []
-        for runs, compiled in ((with_rows, True), (plain, False)):
+        for runs in (with_rows, plain):
             best = quietest(runs)
             avoiding = report(best)
-            avoiding["compiled_kernels"] = compiled and _compiled.AVAILABLE
+            avoiding["compiled_kernels"] = best.compiled
             ratio = {
                 key: avoiding["cycle_time_s"][key] / ignoring["cycle_time_s"][key]
                 for key in ("median", "p99")

@@ -47,7 +47,8 @@ class DistanceRows(CycleRows):
 
     Attributes:
         asked: Whether the last :meth:`write` asked the scene (some instant's certificate had
-            run out) rather than finding every instant still clear.
+            run out) rather than finding every instant still clear; a cycle that relinearises
+            writes more than once, and this is its last write's.
     """
 
     def __init__(
@@ -121,6 +122,11 @@ class DistanceRows(CycleRows):
                 f"horizon {horizon!r} s; choose instants within it"
             )
         return np.concatenate((model.grid.control_ends, self.instants))
+
+    @property
+    def compiled(self) -> bool:
+        """Whether :meth:`write` runs the kernels of :mod:`predik.compiled` (else NumPy)."""
+        return self._compiled
 
     def count(self, model: PredictionModel) -> int:
         """(C + number of instants) × pairs_per_instant."""
@@ -246,7 +252,7 @@ class DistanceRows(CycleRows):
             where[:, :n], where[:, n] = points, cycle.time + self._times
         elif _compiled.certify(
             points,
-            cycle.time,
+            float(cycle.time),  # an int or float32 time would compile another certify
             self._times,
             self._certified_at,
             self._levers,
@@ -261,9 +267,10 @@ class DistanceRows(CycleRows):
         self.asked = True
         found = self.scene.distances(points, where[:, n])  # (r, P), (r, P, n)
         self._written = _compiled.distance_rows(
-            found.distance,
-            found.gradient,
-            found.separation,
+            # as the kernel's arguments: coal's path gives them in another layout
+            _compiled.as_argument(found.distance),
+            _compiled.as_argument(found.gradient),
+            _compiled.as_argument(found.separation),
             float(self.scene.reach),
             where,
             self._certified_at,
