@@ -131,11 +131,11 @@ def obstacle_cases(
 
     On each of :data:`OBSTACLE_SCENARIOS` (k = 2) the two alternate, so that both see the same
     load; the ratio of their medians and p99 is the price of the rows, and the ratio of the
-    median of the cycles that ask the scene (``asking_median``: those near an obstacle) to the
-    median without rows its price where it is paid. A third run, alternating with them, writes
-    the rows by the NumPy code (``compiled_kernels`` False), the reference of
-    :mod:`predik.compiled`. Without the ``[robots]`` extra the Panda's case is skipped with a
-    message.
+    median of the cycles that ask the scene (``asking_median``: those near an obstacle; of the
+    run where it is smallest) to the median without rows its price where it is paid. A third
+    run, alternating with them, writes the rows by the NumPy code (``compiled_kernels``
+    False), the reference of :mod:`predik.compiled`. Without the ``[robots]`` extra the
+    Panda's case is skipped with a message.
     """
     cases: list[dict[str, Any]] = []
     for scenario in OBSTACLE_SCENARIOS:
@@ -161,9 +161,13 @@ def obstacle_cases(
                 for key in ("median", "p99")
             }
             # The cycles that ask the scene are the ones near an obstacle: their median is
-            # the price of the rows there, which the whole run's median dilutes.
-            assert best.asked is not None
-            near = best.cycle_time[best.asked]
+            # the price of the rows there, which the whole run's median dilutes. They come in
+            # one stretch of the run, which a burst of the host's noise can cover: their
+            # quietest run is taken, as the quietest run is for the whole.
+            near = min(
+                (run.cycle_time[run.asked] for run in runs if run.asked is not None),
+                key=lambda times: float(np.median(times)),
+            )
             ratio["asking_median"] = float(np.median(near)) / ignoring["cycle_time_s"]["median"]
             avoiding["ratio_to_ignoring_obstacles"] = ratio
             avoiding["asking_cycles"] = {"count": int(near.size), **bench_cycle.summary(near)}
