@@ -14,6 +14,7 @@ from click.testing import CliRunner
 
 from predik.bench import cycle, scaling
 from predik.cli.main import main
+from predik.scenarios import get_builtin
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -135,6 +136,9 @@ def test_the_numpy_rows_run_calls_no_kernel(scenario: str, monkeypatch: pytest.M
         pytest.skip("needs numba (the [fast] extra)")
     if scenario.startswith("panda"):
         pytest.importorskip("pinocchio")
+    # Every kernel compiled before they are wrapped (a kernel compiled while another one it
+    # calls is a Python wrapper would not compile).
+    get_builtin(scenario).make_controller("predictive", 2)
     calls = {name: 0 for name in KERNELS}
     for name in KERNELS:
         kernel = getattr(compiled, name)

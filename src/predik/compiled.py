@@ -333,6 +333,9 @@ def chain_frames(angles: Any, parents: Any, basis: Any, frames: Any) -> None:
                     )
 
 
+_chain_frames = chain_frames  # the name chain_motions compiles against (not the module's)
+
+
 @_jit
 def planar_motions(q: Any, lengths: Any, start: Any, end: Any, axes: Any, origins: Any) -> None:
     r"""A planar arm's link axes and joint motions, written in place (q's width: n).
@@ -392,7 +395,7 @@ def chain_motions(
         axes: Out: per column of q, its joint's world axis R_j a ``(m, n, 3)``.
         origins: Out: its origin ``(m, n, 3)``.
     """
-    chain_frames(angles, parents, basis, frames)
+    _chain_frames(angles, parents, basis, frames)
     m, count, bodies = frames.shape[0], frames.shape[1], body_joint.shape[0]
     for i in range(m):
         for j in range(1, count):
