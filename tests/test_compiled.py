@@ -99,7 +99,7 @@ def _assert_same_runs(name: str, order: int, duration: float | None) -> None:
     for scenario in _numpy_scenario(name):
         controller = scenario.make_controller("predictive", order)
         rows = _distance_rows(controller)
-        assert rows._compiled == scenario.collision.scene.compiled
+        assert rows.compiled == scenario.collision.scene.compiled
         assert scenario.collision.scene.compiled_path == scenario.collision.scene.compiled
         original = rows.write
         count = [0]
@@ -154,7 +154,7 @@ def test_without_numba_every_path_is_numpy(monkeypatch: pytest.MonkeyPatch) -> N
     np.testing.assert_allclose(a.distance, b.distance, atol=1e-14)
     np.testing.assert_allclose(a.gradient, b.gradient, atol=1e-14)
     scenario = get_builtin("planar4-obstacle")
-    assert not _distance_rows(scenario.make_controller("predictive", 2))._compiled
+    assert not _distance_rows(scenario.make_controller("predictive", 2)).compiled
     pytest.importorskip("pinocchio")
     from predik.robots.chain import JointChain
     from predik.robots.pinocchio import PinocchioRobot

@@ -19,7 +19,7 @@ and the tests run both on the same inputs:
   (:meth:`~predik.robots.chain.JointChain.motions`, ``UrdfBodies.axes``);
   :func:`planar_motions` is the same for a planar arm
   (:meth:`predik.collision.bodies.PlanarLinks.capsule_motions` with ``compiled=False``);
-- :func:`certify` is ``DistanceRows._clear_instants`` and
+- :func:`certify` is ``DistanceRows._clear_instants(...).all()`` and
   :func:`distance_rows` the rest of :meth:`~predik.cycle.distance.DistanceRows.write`.
 
 Without numba (``pip install "predik[fast]"``) :data:`AVAILABLE` is False and the callers keep
@@ -51,8 +51,11 @@ SPHERE, CAPSULE, PLANE, SELF, SKIP = 0, 1, 2, 3, 4
 """The kinds of pair of :func:`pair_distances`: a body against a sphere, capsule or half-space
 obstacle, against another body, or a pair left to coal (it reads ``inf``, 0 and ``-inf``)."""
 
-_DEGENERATE = 1e-12  # as predik.collision.primitives
-_PARALLEL = 1e-12
+DEGENERATE = 1e-12
+"""[m]: closer axes than this have no normal of their own (here and in the NumPy closed forms
+of :mod:`predik.collision.primitives`, which take it from this module)."""
+PARALLEL = 1e-12
+"""Relative: |u₁ × u₂|² below this times |u₁|²|u₂|² counts as parallel (as ``DEGENERATE``)."""
 
 
 def numba_version() -> str | None:
@@ -93,7 +96,7 @@ def _clamp(x: float) -> float:
 @_jit
 def _perpendicular(ax: float, ay: float, az: float) -> tuple[float, float, float]:
     """Unit ``a × e_k``, e_k the world axis least aligned with a (highest k on ties; x at a = 0)."""
-    if ax * ax + ay * ay + az * az <= _DEGENERATE * _DEGENERATE:
+    if ax * ax + ay * ay + az * az <= DEGENERATE * DEGENERATE:
         return 1.0, 0.0, 0.0  # y × z
     k = 2  # argmin of |a| over (z, y, x): the highest index on ties
     smallest = abs(az)
@@ -125,14 +128,14 @@ def _normal(
 ) -> tuple[float, float, float, float]:
     """‖g‖ and g / ‖g‖; where ‖g‖ ≤ 1e-12 the separating normal of axes u and v."""
     length = math.sqrt(gx * gx + gy * gy + gz * gz)
-    if length > _DEGENERATE:
+    if length > DEGENERATE:
         return length, gx / length, gy / length, gz / length
     cx, cy, cz = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
     cross = math.sqrt(cx * cx + cy * cy + cz * cz)
     uu, vv = ux * ux + uy * uy + uz * uz, vx * vx + vy * vy + vz * vz
-    if cross > math.sqrt(_PARALLEL * uu * vv) + _DEGENERATE * _DEGENERATE:
+    if cross > math.sqrt(PARALLEL * uu * vv) + DEGENERATE * DEGENERATE:
         return length, cx / cross, cy / cross, cz / cross
-    if uu <= _DEGENERATE * _DEGENERATE:  # u is a point: perpendicular to v
+    if uu <= DEGENERATE * DEGENERATE:  # u is a point: perpendicular to v
         nx, ny, nz = _perpendicular(vx, vy, vz)
     else:
         nx, ny, nz = _perpendicular(ux, uy, uz)
@@ -277,7 +280,7 @@ def pair_distances(
                     aa = ux * ux + uy * uy + uz * uz
                     ee = vx * vx + vy * vy + vz * vz
                     denominator = aa * ee - bb * bb
-                    inverse = 1.0 / denominator if denominator > _PARALLEL * aa * ee else 0.0
+                    inverse = 1.0 / denominator if denominator > PARALLEL * aa * ee else 0.0
                     s = _clamp((bb * ff - cc * ee) * inverse)
                     t = _clamp((bb * s + ff) * iv)
                     s = _clamp((bb * t - cc) * iu)
@@ -433,14 +436,14 @@ def certify(
     levers: Any,
     slack: Any,
     where: Any,
-    clear: Any,
 ) -> bool:
-    r"""Whether every instant is still certified clear of every pair; each one in ``clear``.
+    r"""Whether every instant is still certified clear of every pair.
 
     Instant i is clear while, for every pair p, :math:`\sum_l R_{pl}\,|w_{il} - c_{il}| <
     s_{ip}`: its configuration and time w have moved from where it was last found clear (c)
     by less than the pair's slack s allows, by the lever bounds R (the NumPy reference:
-    :meth:`predik.cycle.distance.DistanceRows._clear_instants`).
+    ``DistanceRows._clear_instants(where).all()``). Once one instant is not, the scene is
+    asked about every instant: the others are not checked, only their ``where`` written.
 
     Args:
         points: Each instant's configuration ``(r, n)``.
@@ -450,7 +453,6 @@ def certify(
         levers: Per pair, its bound per unit of each coordinate ``(P, n + 1)``.
         slack: Per instant and pair, how much closer it may come ``(r, P)`` (``-inf``: none).
         where: Out: each instant's configuration and time ``(r, n + 1)``.
-        clear: Out: per instant ``(r,)``.
     """
     rows, n, count = points.shape[0], points.shape[1], levers.shape[0]
     every = True
@@ -458,13 +460,13 @@ def certify(
         for k in range(n):
             where[i, k] = points[i, k]
         where[i, n] = time + times[i]
-        clear[i] = True
+        if not every:
+            continue
         for p in range(count):
             moved = 0.0
             for k in range(n + 1):
                 moved += abs(where[i, k] - certified_at[i, k]) * levers[p, k]
             if not moved < slack[i, p]:
-                clear[i] = False
                 every = False
                 break
     return every

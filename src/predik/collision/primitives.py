@@ -47,8 +47,9 @@ from ..validation import FloatArray
 from .bodies import CollisionBodies
 from .shapes import Capsule, HalfSpace, Obstacle, Sphere
 
-_DEGENERATE = 1e-12  # [m]: closer axes than this have no normal of their own
-_PARALLEL = 1e-12  # relative: |u1 × u2|² below this times |u1|²|u2|² counts as parallel
+# [m]: closer axes than this have no normal of their own; relative: |u1 × u2|² below
+# _PARALLEL times |u1|²|u2|² counts as parallel. One definition for both paths.
+_DEGENERATE, _PARALLEL = _compiled.DEGENERATE, _compiled.PARALLEL
 
 
 @dataclass(frozen=True)

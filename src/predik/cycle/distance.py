@@ -49,6 +49,8 @@ class DistanceRows(CycleRows):
         asked: Whether the last :meth:`write` asked the scene (some instant's certificate had
             run out) rather than finding every instant still clear; a cycle that relinearises
             writes more than once, and this is its last write's.
+        compiled: Whether :meth:`write` runs the kernels of :mod:`predik.compiled` (numba
+            installed and ``scene.compiled``), else NumPy.
     """
 
     def __init__(
@@ -81,8 +83,8 @@ class DistanceRows(CycleRows):
         self.instants: FloatArray = np.unique(extra)
         self._model: PredictionModel | None = None
         self.asked = False
-        self._compiled = scene.compiled and _compiled.AVAILABLE
-        if self._compiled:  # compile (or load numba's cache) now, not in a control cycle
+        self.compiled = scene.compiled and _compiled.AVAILABLE
+        if self.compiled:  # compile (or load numba's cache) now, not in a control cycle
             _warm_up()
         lever_bounds = getattr(scene.bodies, "lever_bounds", None)
         levers = None if lever_bounds is None else lever_bounds()  # (B, n) or None
@@ -123,11 +125,6 @@ class DistanceRows(CycleRows):
             )
         return np.concatenate((model.grid.control_ends, self.instants))
 
-    @property
-    def compiled(self) -> bool:
-        """Whether :meth:`write` runs the kernels of :mod:`predik.compiled` (else NumPy)."""
-        return self._compiled
-
     def count(self, model: PredictionModel) -> int:
         """(C + number of instants) × pairs_per_instant."""
         return self.times(model).size * self.pairs_per_instant
@@ -156,7 +153,7 @@ class DistanceRows(CycleRows):
         # and per pair how much closer its objects may come before one is within reach.
         self._certified_at = np.zeros((rows, model.n_joints + 1))
         self._slack = np.full((rows, self.scene.n_pairs), -np.inf)
-        self._where, self._clear = np.empty((rows, model.n_joints + 1)), np.empty(rows, bool)
+        self._where = np.empty((rows, model.n_joints + 1))  # (q, t) of each instant
         self._views: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None
 
     def linearization_points(self, cycle: Cycle, model: PredictionModel) -> FloatArray:
@@ -194,7 +191,7 @@ class DistanceRows(CycleRows):
         self.asked = False
         # The workspace writes the changing rows' bounds every cycle: all are rewritten here.
         out.upper[:] = np.inf
-        if self._compiled:
+        if self.compiled:
             self._write_compiled(cycle, model, out)
             return
         out.lower[:] = -np.inf
@@ -246,7 +243,7 @@ class DistanceRows(CycleRows):
             points = _compiled.as_argument(self.linearization_points(cycle, model))
         else:  # the control instants only: q̂ itself
             points = _compiled.as_argument(cycle.linearization)
-        where, clear = self._where, self._clear
+        where = self._where
         A, lower = self._row_views(out, model)
         if self._levers is None:  # no certificates: the scene is asked every cycle
             where[:, :n], where[:, n] = points, cycle.time + self._times
@@ -258,7 +255,6 @@ class DistanceRows(CycleRows):
             self._levers,
             self._slack,
             where,
-            clear,
         ):
             lower[...] = -np.inf
             if self._written:
@@ -315,7 +311,7 @@ class DistanceRows(CycleRows):
 
 def _warm_up() -> None:
     """Run the compiled kernels of :meth:`DistanceRows.write` once on tiny inputs."""
-    one, row = np.ones(1, dtype=bool), np.zeros((1, 1))
-    _compiled.certify(row, 0.0, np.zeros(1), np.zeros((1, 2)), np.zeros((1, 2)), row, row, one)
+    row = np.zeros((1, 1))
+    _compiled.certify(row, 0.0, np.zeros(1), np.zeros((1, 2)), np.zeros((1, 2)), row, row)
     found = (row, np.zeros((1, 1, 1)), row, 0.5, np.zeros((1, 2)), np.zeros((1, 2)), row.copy())
     _compiled.distance_rows(*found, row, row, row, 0.0, np.zeros((1, 1, 1, 1)), row.copy())

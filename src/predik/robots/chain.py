@@ -106,8 +106,7 @@ class JointChain:
         """
         if self.compiled:
             frames = np.empty((q.shape[0], self._count, 4, 4))
-            angles = np.ascontiguousarray(q[:, self.columns[1:]], dtype=float)
-            _compiled.chain_frames(angles, self._parents, self._basis, frames)
+            _compiled.chain_frames(self._angles(q), self._parents, self._basis, frames)
             return frames
         return self.frames_plain(q)
 
@@ -157,7 +156,7 @@ class JointChain:
             raise RobotModelError("capsule_motions needs the compiled chain (numba, compiled=True)")
         m = q.shape[0]
         _compiled.chain_motions(
-            np.ascontiguousarray(q[:, self.columns[1:]], dtype=float),
+            self._angles(q),
             self._parents,
             self._basis,
             self._local_axes,
@@ -170,6 +169,10 @@ class JointChain:
             axes,
             origins,
         )
+
+    def _angles(self, q: FloatArray) -> FloatArray:
+        """Each joint's coordinate ``(m, J - 1)``, as the kernels take it (a float copy)."""
+        return np.ascontiguousarray(q[:, self.columns[1:]], dtype=float)
 
     def motions(self, frames: FloatArray) -> tuple[FloatArray, FloatArray]:
         """Per column of q, its joint's world axis ω_j = R_j a and origin o_j, ``(m, n, 3)``."""
