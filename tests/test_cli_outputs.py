@@ -222,3 +222,239 @@ def test_ctrl_c_during_start_up_gives_no_traceback(tmp_path: Path, after: float)
     # At 0.8 s a fast machine may already simulate: the figures of what is complete are drawn
     # before the exit (about 2 s for the Panda's), so the bound is loose.
     assert seconds < 10.0
+
+
+# Ctrl-C inside an import: extension modules that import from C lose it -------------------------
+
+# A meta-path finder that, when ``NAME`` is looked up, sends the process SIGINT as a terminal
+# would; ``signal.raise_signal`` runs the handler there and then, inside the import.
+_SIGINT_AT_IMPORT = """
+import signal, sys
+NAME = sys.argv.pop(1)
+class SigintAt:
+    def find_spec(self, name, path=None, target=None):
+        if name == NAME:
+            sys.stderr.write("SIGINT at " + name + "\\n")
+            signal.raise_signal(signal.SIGINT)
+        return None
+sys.meta_path.insert(0, SigintAt())
+"""
+
+
+def test_the_shield_is_the_outermost_frame_of_the_import_under_way(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    (tmp_path / "predik_probe_module.py").write_text(
+        "import sys\n"
+        "from predik.cli.entry import shielding_frame\n"
+        "SHIELD = shielding_frame(sys._getframe())\n",
+        encoding="utf-8",
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.delitem(sys.modules, "predik_probe_module", raising=False)
+    import predik_probe_module  # type: ignore[import-not-found]
+
+    from predik.cli.entry import shielding_frame
+
+    shield = predik_probe_module.SHIELD
+    assert shield is not None
+    assert shield.f_code.co_filename == "<frozen importlib._bootstrap>"
+    assert shield.f_back is sys._getframe()  # the frame of the import statement is this one
+    assert shielding_frame(sys._getframe()) is None
+    assert shielding_frame(None) is None
+
+
+@pytest.mark.parametrize("handler", ["python", "predik"])
+def test_a_ctrl_c_in_an_import_run_from_c_is_raised_once_the_import_is_over(handler: str) -> None:
+    """CPython's ``_elementtree`` imports ``pyexpat`` from C while it initialises; a
+    KeyboardInterrupt there makes ElementTree fall back to Python without a word. Python's own
+    handler loses the Ctrl-C so (the control case); predik's defers it until the import is over
+    (the import statement raises it, the module loaded with its C parser)."""
+    script = _SIGINT_AT_IMPORT + (
+        "from predik.cli.entry import interrupt_outside_shielded_code\n"
+        f"if {handler == 'predik'}:\n"
+        "    signal.signal(signal.SIGINT, interrupt_outside_shielded_code)\n"
+        "try:\n"
+        "    import xml.etree.ElementTree as ElementTree\n"
+        "    import time\n"
+        "    time.sleep(2.0)\n"
+        "    print('not interrupted')\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted')\n"
+        "accelerator = getattr(sys.modules.get('_elementtree'), 'XMLParser', None)\n"
+        "parser = sys.modules['xml.etree.ElementTree'].XMLParser\n"
+        "print('C parser:', parser is accelerator)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script, "pyexpat"], capture_output=True, text=True, timeout=60
+    )
+    assert "SIGINT at pyexpat" in done.stderr, done.stderr
+    if handler == "python":
+        assert done.stdout.split() == ["not", "interrupted", "C", "parser:", "False"]
+    else:
+        assert done.stdout.split() == ["interrupted", "C", "parser:", "True"], done.stderr
+
+
+@pytest.mark.parametrize("handler", ["python", "predik"])
+def test_a_ctrl_c_in_numbas_compiler_is_raised_once_the_compiler_returns(
+    tmp_path: Path, handler: str
+) -> None:
+    """LLVM hands numba the machine code through a ctypes callback; a KeyboardInterrupt there
+    cannot be raised, and with Python's handler it is lost: the compilation goes on, or fails
+    later with "no compiled object yet" (the CLI's case with an empty cache; the control case
+    here). predik's raises it as numba's compiler returns, and the kernel compiles and runs
+    when it is called again."""
+    pytest.importorskip("numba")
+    (tmp_path / "kernel.py").write_text(
+        "import numba\n\n@numba.njit(cache=True)\ndef twice(x):\n    return 2.0 * x\n",
+        encoding="utf-8",
+    )
+    script = (
+        "import signal, sys\n"
+        "from predik.cli.entry import interrupt_outside_shielded_code\n"
+        f"if {handler == 'predik'}:\n"
+        "    signal.signal(signal.SIGINT, interrupt_outside_shielded_code)\n"
+        "import kernel\n"
+        "def sigint_in_the_callback(frame, event, arg):\n"
+        "    if event == 'call' and frame.f_code.co_name == '_object_compiled_hook':\n"
+        "        sys.settrace(None)\n"
+        "        print('SIGINT in', frame.f_code.co_name, flush=True)\n"
+        "        signal.raise_signal(signal.SIGINT)\n"
+        "sys.settrace(sigint_in_the_callback)\n"
+        "try:\n"
+        "    kernel.twice(1.5)\n"
+        "    print('not interrupted')\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted')\n"
+        "except RuntimeError as error:\n"
+        "    print('RuntimeError:', error)\n"
+        "sys.settrace(None)\n"
+        "print('again:', kernel.twice(1.5))\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=tmp_path,
+        env={**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba-cache")},
+    )
+    lines = done.stdout.splitlines()
+    assert lines[0] == "SIGINT in _object_compiled_hook", done.stderr
+    if handler == "python":  # lost: the kernel compiles on, or numba fails later
+        assert lines[1] == "not interrupted" or lines[1].startswith("RuntimeError: no compiled")
+    else:
+        assert lines[1:] == ["interrupted", "again: 3.0"], done.stderr
+
+
+@pytest.mark.parametrize("hook", ["python", "predik"])
+def test_a_ctrl_c_in_a_finaliser_is_raised_again(hook: str) -> None:
+    """Python prints a KeyboardInterrupt raised in ``__del__`` and goes on (the control case);
+    the command's unraisable hook delivers it again (into the sleep that follows)."""
+    script = (
+        "import signal, sys\n"
+        "from predik.cli import entry\n"
+        "signal.signal(signal.SIGINT, signal.default_int_handler)  # not a background job's\n"
+        f"if {hook == 'predik'}:\n"
+        "    sys.unraisablehook = entry._raise_unraisable_interrupts_again\n"
+        "class Finaliser:\n"
+        "    def __del__(self):\n"
+        "        raise KeyboardInterrupt\n"
+        "try:\n"
+        "    Finaliser()\n"
+        "    import time\n"
+        "    time.sleep(2.0)\n"
+        "    print('not interrupted')\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted')\n"
+    )
+    done = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True)
+    if hook == "python":
+        assert done.stdout == "not interrupted\n"
+        assert "Exception ignored" in done.stderr
+    else:
+        assert done.stdout == "interrupted\n"
+        assert done.stderr == ""
+
+
+@pytest.mark.parametrize("presses", [1, 2])
+def test_one_ctrl_c_waits_for_the_import_and_a_second_is_raised_at_once(
+    tmp_path: Path, presses: int
+) -> None:
+    """A module that takes 3 s to import; Ctrl-C 0.3 s (and 0.6 s) into it. One is raised
+    after the module's last line; a second breaks into it (an import that hangs)."""
+    (tmp_path / "slow_module.py").write_text(
+        "import time\nfor _ in range(30):\n    time.sleep(0.1)\nprint('module finished')\n",
+        encoding="utf-8",
+    )
+    script = (
+        "import os, signal, sys, threading, time\n"
+        "from predik.cli.entry import interrupt_outside_shielded_code\n"
+        "signal.signal(signal.SIGINT, interrupt_outside_shielded_code)\n"
+        f"for after in [0.3, 0.6][:{presses}]:\n"
+        "    threading.Timer(after, os.kill, (os.getpid(), signal.SIGINT)).start()\n"
+        "try:\n"
+        "    import slow_module\n"
+        "    time.sleep(5.0)\n"
+        "    print('not interrupted')\n"
+        "except KeyboardInterrupt:\n"
+        "    print('interrupted')\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=60, cwd=tmp_path
+    )
+    expected = ["module finished", "interrupted"] if presses == 1 else ["interrupted"]
+    assert done.stdout.splitlines() == expected, done.stderr
+
+
+@pytest.mark.parametrize(
+    ("module", "package"),
+    [
+        # numba's _helperlib prints the traceback and goes on (the CI failure of 2026-12-22)
+        ("numba._devicearray", "numba"),
+        # pybind11 turns it into an ImportError, which the mink baseline read as "not installed"
+        ("mujoco._structs", "mujoco"),
+    ],
+)
+def test_ctrl_c_in_an_extension_modules_import_exits_130(
+    tmp_path: Path, module: str, package: str
+) -> None:
+    pytest.importorskip(package)
+    pytest.importorskip("pinocchio")
+    script = _SIGINT_AT_IMPORT + "from predik.cli.entry import main\nmain()\n"
+    command = ["compare", "panda-circle", "--duration", "0.05", "--out", str(tmp_path / "out")]
+    done = subprocess.run(
+        [sys.executable, "-c", script, module, *command],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        cwd=tmp_path,
+    )
+    assert f"SIGINT at {module}" in done.stderr, f"{module} was not imported: {done.stderr}"
+    assert "Traceback" not in done.stderr
+    assert "not installed" not in done.stderr
+    assert done.returncode == 130, done.stderr
+
+
+def test_a_ctrl_c_while_click_parses_the_command_line_exits_130(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """click itself would print "Aborted!" and exit with 1."""
+
+    def interrupted(*_: object, **__: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(type(main), "parse_args", interrupted)
+    result = CliRunner().invoke(main, ["run", "paper-planar4"])
+    assert result.exit_code == 130
+    assert "predik: interrupted" in result.output
+    assert "Aborted!" not in result.output
+
+
+def test_the_group_keeps_clicks_exit_codes() -> None:
+    assert CliRunner().invoke(main, ["--version"]).exit_code == 0
+    assert CliRunner().invoke(main, ["--help"]).exit_code == 0
+    unknown = CliRunner().invoke(main, ["no-such-command"])
+    assert unknown.exit_code == 2
+    assert "No such command" in unknown.output
+    assert CliRunner().invoke(main, ["run", "paper-planar4", "--duration", "x"]).exit_code == 2
