@@ -13,7 +13,7 @@ from functools import cache
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 pytest.importorskip("ruckig")
@@ -71,6 +71,14 @@ pushes = st.lists(
 
 @settings(max_examples=25, deadline=None)
 @given(pushes)
+@example(  # found by CI: Ruckig's last profile ends 1.2e-9 m off the target
+    [
+        (0.0, [0.0, 0.0, 0.0], False),
+        (0.0, [0.0, 0.03125, 0.25], False),
+        (0.3125, [0.0, -0.046875, 0.0], False),
+        (0.125, [0.0, 0.0, 0.0], False),
+    ]
+)
 def test_reference_respects_its_bounds_and_reaches_the_target(plan) -> None:
     start = np.array([0.3, 0.0, 0.5])
     reference = StreamingReference(start, LIMITS)
@@ -98,7 +106,9 @@ def test_reference_respects_its_bounds_and_reaches_the_target(plan) -> None:
         later = reference.evaluate(np.array([end + 1.0]))[0][0]
         np.testing.assert_allclose(later - p, last_velocity, atol=1e-9)
     else:
-        np.testing.assert_allclose(p, last_target, atol=1e-9)
+        # To Ruckig's precision, not to rounding: hypothesis found a plan whose last profile
+        # ends 1.2e-9 m off its target, and Ruckig alone, from the same state, ends there too.
+        np.testing.assert_allclose(p, last_target, atol=1e-8)
         np.testing.assert_allclose(v, 0.0, atol=1e-9)
     np.testing.assert_allclose(a, 0.0, atol=1e-9)
 
