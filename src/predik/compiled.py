@@ -66,6 +66,9 @@ def numba_version() -> str | None:
 def as_argument(array: Any) -> Any:
     """``array`` as a C-contiguous, writable float64 array (copied only if it is not one).
 
+    ``np.require(array, np.float64, ["C", "W"])`` without its argument handling, which this
+    runs several times per control cycle.
+
     numba compiles one machine code per argument layout: a read-only array (a broadcast, a
     buffer) would compile another one in the middle of a control cycle.
     """

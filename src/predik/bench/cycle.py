@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from importlib.util import find_spec
 
 import numpy as np
 
 from ..collision.scene import CollisionScene
 from ..controllers import PredictiveController
 from ..cycle.distance import DistanceRows
+from ..extras import robots_installed
 from ..qp.problem import QuadraticProgram
 from ..scenarios.builtin import get_builtin
 from ..simulation import simulate
@@ -56,7 +56,7 @@ class CycleRun:
 def numpy_scene(scene: CollisionScene) -> CollisionScene:
     """``scene`` without compiled code: its pairs by NumPy, URDF bodies with NumPy frames."""
     bodies = scene.bodies
-    if find_spec("pinocchio") is not None:  # URDF bodies exist only with it
+    if robots_installed():  # URDF bodies exist only with Pinocchio
         from ..collision.urdf import UrdfBodies
 
         if isinstance(bodies, UrdfBodies):

@@ -19,7 +19,7 @@ import _thread
 import os
 import signal
 import sys
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, NoReturn
 
 if TYPE_CHECKING:
     from types import FrameType
@@ -41,7 +41,7 @@ class _Interrupts:
 
     def __init__(self) -> None:
         self.waiting_for: FrameType | None = None  # the frame whose return raises it
-        self.reported = False  # main() has said "interrupted": later ones are not news
+        self.reported = False  # the command is leaving with 130: later ones are not news
 
 
 _interrupts = _Interrupts()
@@ -63,9 +63,19 @@ def main() -> None:
 
         command()
     except KeyboardInterrupt:
-        _interrupts.reported = True
-        sys.stderr.write("predik: interrupted\n")
-        raise SystemExit(EXIT_INTERRUPTED) from None
+        exit_interrupted()
+
+
+def exit_interrupted(message: str | None = "predik: interrupted") -> NoReturn:
+    """Leave the command with the shell's code 130 for Ctrl-C, after ``message`` on stderr.
+
+    Every exit for Ctrl-C goes through here: from then on, a KeyboardInterrupt that a
+    finaliser swallows is not raised again (see :func:`_raise_unraisable_interrupts_again`).
+    """
+    _interrupts.reported = True
+    if message is not None:
+        sys.stderr.write(message + "\n")
+    raise SystemExit(EXIT_INTERRUPTED)
 
 
 def interrupt_outside_shielded_code(signum: int, frame: FrameType | None) -> None:
@@ -125,8 +135,8 @@ def _raise_unraisable_interrupts_again(unraisable: sys.UnraisableHookArgs) -> No
     """``sys.unraisablehook``: a KeyboardInterrupt Python could not raise is raised again.
 
     Such a Ctrl-C (in a finaliser, in a ctypes callback) is not printed but delivered again
-    :data:`_AGAIN_SECONDS` later, as a second SIGINT; once :func:`main` has reported one, it is
-    dropped.
+    :data:`_AGAIN_SECONDS` later, as a second SIGINT; once the command is leaving for one
+    (:func:`exit_interrupted`), it is dropped.
     Anything else goes to Python's default hook.
     """
     if not isinstance(unraisable.exc_value, KeyboardInterrupt):

@@ -10,7 +10,7 @@ import click
 from .. import __version__
 from .bench import bench
 from .compare import compare
-from .entry import EXIT_INTERRUPTED
+from .entry import exit_interrupted
 from .robot import robot
 from .run import run, scenarios
 from .sweep import sweep
@@ -48,8 +48,7 @@ class _Command(click.Group):
             sys.exit(error.exit_code)
         except click.Abort as abort:
             if isinstance(abort.__cause__, KeyboardInterrupt):
-                click.echo("predik: interrupted", err=True)
-                sys.exit(EXIT_INTERRUPTED)
+                exit_interrupted()
             click.echo("Aborted!", err=True)
             sys.exit(1)
         # click returns the code of an explicit ``ctx.exit(code)``, else the command's value
@@ -60,8 +59,7 @@ class _Command(click.Group):
         try:
             return super().invoke(ctx)
         except KeyboardInterrupt:
-            click.echo("predik: interrupted", err=True)
-            raise SystemExit(EXIT_INTERRUPTED) from None
+            exit_interrupted()
 
 
 @click.group(cls=_Command, context_settings={"help_option_names": ["-h", "--help"]})

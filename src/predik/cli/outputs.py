@@ -20,7 +20,7 @@ from rich.markup import escape
 
 from ..exceptions import PredikError
 from .common import console
-from .entry import EXIT_INTERRUPTED  # the shell's convention for a process stopped by SIGINT
+from .entry import exit_interrupted
 
 EXIT_FAILED_OUTPUT = 1
 
@@ -135,7 +135,7 @@ class OutputWriter:
         except KeyboardInterrupt:
             names = ", ".join(what for what, _ in pending)
             console.print(f"[yellow]interrupted while writing; not written: {names}")
-            raise SystemExit(EXIT_INTERRUPTED) from None
+            exit_interrupted(None)
         self.exit(interrupted)
 
     def write(self, what: str, action: Callable[[], Path | Iterable[Path]]) -> None:
@@ -155,6 +155,6 @@ class OutputWriter:
         """Leave with 130 if the run was interrupted, 1 if an output failed, else return."""
         if interrupted:
             console.print("[yellow]interrupted: the outputs cover the cycles run so far")
-            raise SystemExit(EXIT_INTERRUPTED)
+            exit_interrupted(None)
         if self.failures:
             raise SystemExit(EXIT_FAILED_OUTPUT)

@@ -20,7 +20,7 @@ from rich.progress import (
 
 from ..exceptions import PredikError
 from .common import console, stdout_console
-from .entry import EXIT_INTERRUPTED
+from .entry import exit_interrupted
 
 LINE_INTERVAL = 5.0
 """Seconds between progress lines without a terminal [s]."""
@@ -93,7 +93,7 @@ def sweep(
             style="yellow",
             highlight=False,
         )
-        raise SystemExit(EXIT_INTERRUPTED) from None
+        exit_interrupted(None)
     out = stdout_console()
     out.print(
         f"{spec.name}: {len(result.rows)} runs, {result.made} made now in "
